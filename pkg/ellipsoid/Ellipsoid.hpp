@@ -1,0 +1,58 @@
+// ellipack: the Ellipsoid shape and its bound functor.
+#pragma once
+
+#include <core/Aabb.hpp>
+#include <core/Dispatching.hpp>
+#include <core/Shape.hpp>
+
+namespace yade {
+
+/*! Ellipsoid with semi-axes along the body's local (principal) axes.
+ *
+ * The semi-axes are validated whenever they are set from Python (attribute or
+ * constructor keyword): non-positive, NaN or infinite values raise ValueError.
+ * The Python getter returns a copy, so ``shape.semiAxes[0] = -1`` cannot
+ * bypass the check (it changes only the copy); assign the whole vector.
+ */
+class Ellipsoid : public Shape {
+public:
+	//! throws std::invalid_argument naming the problem when s is not finite and positive
+	static void checkSemiAxes(const Vector3r& s);
+	Vector3r    getSemiAxes() const { return semiAxes; }
+	void        setSemiAxes(const Vector3r& s);
+	void        postLoad(Ellipsoid&);
+	::boost::python::dict pyDictCustom() const override;
+
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Ellipsoid,Shape,"Ellipsoidal particle (ellipack). The body frame is the principal frame: the ellipsoid is :math:`(x/a)^2+(y/b)^2+(z/c)^2\\le 1` in body coordinates, with :math:`(a,b,c)` = :yref:`semiAxes<Ellipsoid.semiAxes>`. Create bodies with ``ellipack.ellipsoid(...)`` so that mass and inertia are consistent.",
+		((Vector3r,semiAxes,Vector3r(NaN,NaN,NaN),Attr::hidden,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all finite and > 0.")),
+		/*ctor*/ createIndex();,
+		/*py*/ .add_property("semiAxes",&Ellipsoid::getSemiAxes,&Ellipsoid::setSemiAxes,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all must be finite and > 0 (ValueError otherwise). Returned by value: assign a whole vector to change it.")
+	);
+	// clang-format on
+	REGISTER_CLASS_INDEX(Ellipsoid, Shape);
+};
+REGISTER_SERIALIZABLE(Ellipsoid);
+
+/*! Axis-aligned box of an Ellipsoid.
+ *
+ * Tight box: half-extent along world axis i is :math:`\sqrt{\sum_j (R_{ij} s_j)^2}`.
+ * InsertionSortCollider re-runs only when a body *translates* more than its
+ * sweep length; rotation is invisible to that trigger. So whenever the box is
+ * enlarged by a sweep (collider with verletDist>0), this functor returns the box
+ * of the bounding sphere, which no rotation can outgrow.
+ */
+class Bo1_Ellipsoid_Aabb : public BoundFunctor {
+public:
+	void go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r&, const Body*) override;
+	FUNCTOR1D(Ellipsoid);
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS(Bo1_Ellipsoid_Aabb,BoundFunctor,"Functor creating :yref:`Aabb` from :yref:`Ellipsoid`: the exact tight box of the rotated ellipsoid, :math:`h_i=\\sqrt{\\sum_j (R_{ij}s_j)^2}`, or the box of the bounding sphere (radius :math:`\\max_j s_j`) when the bound is swept (collider :yref:`verletDist<InsertionSortCollider.verletDist>` > 0), on the first bounding of a body, and for a body spinning with zero linear velocity, because the collider's re-run trigger does not see rotation. In periodic cells the box is computed in the unsheared frame of the collider.",
+		((Real,aabbEnlargeFactor,((void)"deactivated",-1),,"Relative enlargement of the bounding box; deactivated if negative (as :yref:`Bo1_Sphere_Aabb.aabbEnlargeFactor`)."))
+		((bool,rotationSafe,true,,"Use the bounding-sphere box whenever the bound is swept (see class doc). Setting it to false gives tight boxes always, which can miss contacts of fast-rotating elongated grains when verletDist>0."))
+	);
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(Bo1_Ellipsoid_Aabb);
+
+} // namespace yade

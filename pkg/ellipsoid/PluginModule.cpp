@@ -1,0 +1,116 @@
+// ellipack: the Python extension module `ellipack._ellipack`.
+//
+// Loading (DESIGN.md §2): when this library is dlopen'ed after YADE has booted, the
+// YADE_PLUGIN constructors of ellipack's translation units append their class names to
+// ClassFactory::pluginClasses. Module initialisation then turns exactly the names YADE
+// does not know yet into Python classes in yade.wrapper and into the class-hierarchy
+// table (Omega::loadPlugins with an empty file list), restoring the list afterwards.
+#include "pkg/ellipsoid/Ellipsoid.hpp"
+#include "pkg/ellipsoid/kernel/Ellipsoid.hpp"
+
+#include <core/Body.hpp>
+#include <core/Clump.hpp>
+#include <core/Omega.hpp>
+#include <core/Scene.hpp>
+#include <lib/factory/ClassFactory.hpp>
+
+#include <cstddef>
+#include <stdexcept>
+
+namespace yade {
+
+// Weak fallbacks for two symbols that 2025.2.0's headers reference from inline code but
+// the 2023.02a binaries lack (DESIGN.md §1). They are reachable only through Python
+// wrappers of Cell and Clump that this module never registers (YADE registers its own),
+// so they refuse to run instead of reading a class layout that may differ.
+__attribute__((weak)) Vector3r Cell::bodyFluctuationVelPy(const shared_ptr<Body>&)
+{
+	throw std::logic_error("ellipack: Cell::bodyFluctuationVelPy compatibility fallback called; use YADE's own Cell wrapper");
+}
+__attribute__((weak)) boost::python::dict Clump::members_get() const
+{
+	throw std::logic_error("ellipack: Clump::members_get compatibility fallback called; use YADE's own Clump wrapper");
+}
+
+namespace {
+
+	// Register the classes YADE does not know yet; returns their names (empty on re-import).
+	boost::python::list registerNewClasses()
+	{
+		ClassFactory&                                 factory = ClassFactory::instance();
+		const std::map<string, DynlibDescriptor>&     known   = Omega::instance().getDynlibsDescriptor();
+		const std::list<string>                       saved   = factory.pluginClasses;
+		std::list<string>                             fresh;
+		for (const string& name : saved)
+			if (!known.count(name)) fresh.push_back(name);
+		fresh.sort();
+		fresh.unique();
+		boost::python::list ret;
+		if (fresh.empty()) return ret;
+		factory.pluginClasses = fresh;
+		try {
+			Omega::instance().loadPlugins({});
+		} catch (...) {
+			factory.pluginClasses = saved;
+			throw;
+		}
+		factory.pluginClasses = saved;
+		for (const string& name : fresh)
+			ret.append(name);
+		return ret;
+	}
+
+	// Binary-layout probe: what this library's C++ sees in the running YADE. The tests
+	// set the same values from Python and compare (DESIGN.md §2).
+	boost::python::dict layoutProbe(Body::id_t id)
+	{
+		boost::python::dict     d;
+		const shared_ptr<Scene>& scene = Omega::instance().getScene();
+		d["dt"]                        = scene->dt;
+		d["iter"]                      = scene->iter;
+		d["sizeof_Scene"]              = sizeof(Scene);
+		d["sizeof_State"]              = sizeof(State);
+		d["sizeof_Shape"]              = sizeof(Shape);
+		d["sizeof_Body"]               = sizeof(Body);
+		d["offsetof_Scene_dt"]         = offsetof(Scene, dt);
+		if (id >= 0 && id < (Body::id_t)scene->bodies->size() && (*scene->bodies)[id]) {
+			const shared_ptr<Body>& b = (*scene->bodies)[id];
+			d["pos"]                  = b->state->pos;
+			d["vel"]                  = b->state->vel;
+			d["ori"]                  = b->state->ori;
+			d["mass"]                 = b->state->mass;
+			d["inertia"]              = b->state->inertia;
+			if (b->shape) {
+				d["color"] = b->shape->color;
+				if (const auto* e = dynamic_cast<const Ellipsoid*>(b->shape.get())) d["semiAxes"] = e->semiAxes;
+			}
+		}
+		return d;
+	}
+
+	// (volume [m³], principal inertia [kg·m²]) of an ellipsoid of the given density.
+	boost::python::tuple massProperties(const Vector3r& semiAxes, Real density)
+	{
+		Ellipsoid::checkSemiAxes(semiAxes);
+		if (!(std::isfinite(density) && density > 0)) throw std::invalid_argument("density must be finite and > 0 [kg/m³]");
+		const Real volume = ellipack::kernel::volume(semiAxes);
+		return boost::python::make_tuple(volume, Vector3r(ellipack::kernel::principalInertia(semiAxes, volume * density)));
+	}
+
+	// Attribute of a plugin functor as C++ sees it (layout check for ellipack's own classes).
+	Real boFunctorEnlargeFactor(const shared_ptr<Bo1_Ellipsoid_Aabb>& f) { return f->aabbEnlargeFactor; }
+
+} // namespace
+} // namespace yade
+
+BOOST_PYTHON_MODULE(_ellipack)
+{
+	namespace py = boost::python;
+	py::scope().attr("__doc__") = "C++ part of ellipack: YADE classes for ellipsoids and the geometry kernel.";
+	py::def("_registerNewClasses", &yade::registerNewClasses, "Register ellipack's YADE classes not yet known to YADE; returns their names.");
+	py::def("_layoutProbe", &yade::layoutProbe, py::arg("id") = -1, "Values of the current scene (and body *id*) as read by ellipack's C++ (binary-layout check).");
+	py::def("_boFunctorEnlargeFactor", &yade::boFunctorEnlargeFactor, "aabbEnlargeFactor of a Bo1_Ellipsoid_Aabb as read by C++.");
+	py::def("massProperties", &yade::massProperties, (py::arg("semiAxes"), py::arg("density") = 1.0),
+	        "(volume [m³], principal inertia [kg·m²] about the body axes) of an ellipsoid with the given semi-axes [m] and density [kg/m³].");
+	py::scope().attr("registeredClasses") = yade::registerNewClasses();
+}

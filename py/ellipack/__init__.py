@@ -1,0 +1,37 @@
+"""ellipack: true ellipsoidal particles for YADE.
+
+``from ellipack import *`` at the top of a YADE script (``yade -n -x``, yade-batch
+jobs) or of a plain ``/usr/bin/python3`` program boots YADE if needed, registers
+ellipack's C++ classes (``Ellipsoid``, ``Bo1_Ellipsoid_Aabb``, ...) into
+``yade.wrapper`` and exports them together with the Python helpers.
+"""
+import os as _os
+import sys as _sys
+
+from . import _buildinfo
+
+if 'yade' not in _sys.modules:
+    # Debian's /usr/lib/python3/dist-packages/yade link is dangling: put YADE's own
+    # Python folder on the path (the yade executable does the same).
+    _yade_py = _os.path.join(_buildinfo.YADE_LIBDIR, 'py')
+    if _yade_py not in _sys.path:
+        _sys.path.insert(1, _yade_py)
+
+import yade as _yade  # noqa: E402  (boots YADE in plain python)
+import yade.wrapper as _wrapper  # noqa: E402
+
+if _yade.config.version != _buildinfo.YADE_VERSION:
+    raise ImportError('ellipack was built for YADE %s but YADE %s is running (%s)'
+                      % (_buildinfo.YADE_VERSION, _yade.config.version, _yade.config.libDir))
+
+from . import _ellipack  # noqa: E402  (registers the C++ classes on first import)
+
+from .bodies import ellipsoid, massProperties  # noqa: E402
+
+#: names of ellipack's YADE classes (all present in yade.wrapper)
+CLASSES = tuple(sorted(n for n in ('Ellipsoid', 'Bo1_Ellipsoid_Aabb') if hasattr(_wrapper, n)))
+for _name in CLASSES:
+    globals()[_name] = getattr(_wrapper, _name)
+
+__version__ = _buildinfo.VERSION
+__all__ = list(CLASSES) + ['ellipsoid', 'massProperties']
