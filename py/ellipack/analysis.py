@@ -715,7 +715,8 @@ def snapshot_from_scene(O=None, container=None, families=None, gravity_axis: int
 
     Grains are the dynamic bodies whose shape is ``Ellipsoid`` (semi-axes
     ``shape.semiAxes``, body frame) or ``Sphere`` (``shape.radius``); other
-    bodies (walls, facets, fixed grains, clumps) are not grains.  Real
+    bodies (walls, facets, clumps, and grains that are not ``dynamic`` --
+    in YADE that includes those with all six DOFs blocked) are not grains.  Real
     interactions between two grains become ``contact_pairs`` with
     ``geom.normal`` (from id1 to id2) and ``geom.contactPoint``; those between
     a grain and a non-grain become ``wall_contacts``.  ``families`` maps body

@@ -392,3 +392,48 @@ def test_subset_reindexes_contacts():
     assert sub.n_grains == 32
     assert sub.n_contacts == 2 * 24 + 16
     assert sub.contact_pairs.max() < 32
+
+
+# ---------------------------------------------------------------- YADE adapter
+
+def test_snapshot_from_scene():
+    """Spheres settled on a wall and one ellipsoid: grains, ids, shapes,
+    orientation, grain-grain contacts and wall contacts come out right."""
+    ellipack = pytest.importorskip("ellipack")
+    yade = pytest.importorskip("yade")
+    from yade import O, utils
+    from yade.minieigenHP import Quaternion, Vector3
+    import yade.wrapper as w
+
+    O.reset()
+    try:
+        O.bodies.append(utils.wall(0, axis=2))
+        spheres = [O.bodies.append(utils.sphere((0.0, 0.0, 0.1 + 0.2001 * i), 0.1)) for i in range(3)]
+        fixed = O.bodies.append(utils.sphere((3.0, 3.0, 3.0), 0.1, fixed=True))
+        ell = O.bodies.append(ellipack.ellipsoid((5.0, 5.0, 5.0), (0.3, 0.2, 0.1),
+                                                 orientation=Quaternion(Vector3(0, 0, 1), 0.7)))
+        O.engines = [
+            w.ForceResetter(),
+            w.InsertionSortCollider([w.Bo1_Sphere_Aabb(), w.Bo1_Wall_Aabb(), w.Bo1_Ellipsoid_Aabb()]),
+            w.InteractionLoop([w.Ig2_Sphere_Sphere_ScGeom(), w.Ig2_Wall_Sphere_ScGeom()],
+                              [w.Ip2_FrictMat_FrictMat_FrictPhys()],
+                              [w.Law2_ScGeom_FrictPhys_CundallStrack()]),
+            w.NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.4),
+        ]
+        # (blocking all its DOFs would make it non-dynamic: falling freely,
+        # untouched, it keeps its orientation)
+        O.dt = 1e-5
+        O.run(3000, True)
+        s = A.snapshot_from_scene(O, families={ell: 5})
+    finally:
+        O.reset()
+    assert s.ids.tolist() == spheres + [ell]        # wall and fixed sphere excluded
+    assert fixed not in s.ids
+    assert s.family.tolist() == [0, 0, 0, 5]
+    np.testing.assert_allclose(s.semi_axes[:3], 0.1)
+    np.testing.assert_allclose(s.semi_axes[3], [0.3, 0.2, 0.1])
+    np.testing.assert_allclose(s.rotations[3], Rotation.from_euler("z", 0.7).as_matrix(), atol=1e-12)
+    assert sorted(map(sorted, s.contact_pairs.tolist())) == [[0, 1], [1, 2]]
+    np.testing.assert_allclose(np.abs(s.contact_normals), [[0, 0, 1]] * 2, atol=1e-6)
+    assert s.wall_contacts.tolist() == [0]
+    assert s.container is None and s.gravity_axis == 2
