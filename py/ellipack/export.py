@@ -425,7 +425,7 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
         ca = vtk.vtkActor()
         ca.SetMapper(cm)
         ca.GetProperty().SetColor(0.35, 0.35, 0.35)
-        ca.GetProperty().SetLineWidth(2.0)
+        ca.GetProperty().SetLineWidth(max(1.0, size[1] / 450.0))
         ren.AddActor(ca)
 
     bar = vtk.vtkScalarBarActor()
@@ -433,12 +433,16 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
     bar.SetTitle(label)
     bar.SetNumberOfLabels(5)
     bar.SetMaximumWidthInPixels(int(0.12 * size[0]))
-    bar.GetPositionCoordinate().SetValue(0.87, 0.1)
-    bar.SetWidth(0.1)
-    bar.SetHeight(0.75)
-    for tp in (bar.GetTitleTextProperty(), bar.GetLabelTextProperty(),
-               bar.GetAnnotationTextProperty()):
+    bar.GetPositionCoordinate().SetValue(0.86, 0.08)
+    bar.SetWidth(0.12)
+    bar.SetHeight(0.72)
+    bar.UnconstrainedFontSizeOn()
+    bar.SetVerticalTitleSeparation(int(0.02 * size[1]))
+    fs = max(int(size[1] / 40), 10)
+    for tp, f in ((bar.GetTitleTextProperty(), fs), (bar.GetLabelTextProperty(), int(0.85 * fs)),
+                  (bar.GetAnnotationTextProperty(), fs)):
         tp.SetColor(0.0, 0.0, 0.0)
+        tp.SetFontSize(f)
         tp.ItalicOff()
         tp.ShadowOff()
     if color_by == "family":
