@@ -37,7 +37,7 @@ __all__ = [
     "default_window", "volume_inside_window", "packing_fraction", "void_ratio",
     "packing_fraction_profile", "contact_counts", "find_rattlers",
     "coordination", "rdf", "symmetry_axes", "orientation_order",
-    "fabric_tensor", "summary", "write_json", "write_csv",
+    "fabric_tensor", "summary", "write_json", "write_csv", "write_summary_csvs",
     "snapshot_from_scene",
 ]
 
@@ -704,6 +704,28 @@ def write_csv(path, columns: dict, comment: Optional[str] = None) -> None:
         w.writerow(names)
         for row in zip(*cols):
             w.writerow([v.item() if isinstance(v, np.generic) else v for v in row])
+
+
+def write_summary_csvs(summ: dict, prefix) -> list:
+    """Write the arrays of a :func:`summary` as ``<prefix>_rdf.csv`` (r [m],
+    r/d, g), ``<prefix>_coordination.csv`` (k, count, fraction) and
+    ``<prefix>_profile.csv`` (z [m], phi); returns the paths written."""
+    out = []
+    if summ.get("rdf"):
+        r = np.asarray(summ["rdf"]["r"])
+        out.append(f"{prefix}_rdf.csv")
+        write_csv(out[-1], {"r_m": r, "r_over_d": r / summ["rdf"]["d_mean"], "g": summ["rdf"]["g"]},
+                  comment=f"g(r), dr = {summ['rdf']['dr']:.6g} m, "
+                          f"{summ['rdf']['n_reference']} reference grains")
+    dist = summ.get("coordination", {}).get("distribution")
+    if dist is not None:
+        out.append(f"{prefix}_coordination.csv")
+        write_csv(out[-1], dist, comment="contact numbers of the grains (rattlers included)")
+    if summ.get("profile"):
+        out.append(f"{prefix}_profile.csv")
+        write_csv(out[-1], {"z_m": summ["profile"]["z"], "phi": summ["profile"]["phi"]},
+                  comment=f"packing fraction in slabs along axis {summ['profile']['axis']}")
+    return out
 
 
 # --------------------------------------------------------------------------

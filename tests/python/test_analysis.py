@@ -383,6 +383,10 @@ def test_npz_round_trip_and_summary(tmp_path):
     lines = (tmp_path / "g.csv").read_text().splitlines()
     assert lines[0] == "# g(r)" and lines[1] == "r,g"
     assert len(lines) == 2 + len(summ["rdf"]["r"])
+    files = A.write_summary_csvs(summ, str(tmp_path / "run"))
+    assert [f.rsplit("_", 1)[1] for f in files] == ["rdf.csv", "coordination.csv", "profile.csv"]
+    prof = np.loadtxt(files[2], delimiter=",", skiprows=2)       # comment, header
+    assert prof[:, 1] == pytest.approx(summ["profile"]["phi"])
 
 
 def test_subset_reindexes_contacts():
