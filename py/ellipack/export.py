@@ -250,12 +250,12 @@ def write_vtk_surfaces(snap: Snapshot, path, resolution: int = 16, container: bo
 
 def _read_polydata(path):
     path = str(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(path)
     r = vtk.vtkXMLPolyDataReader() if path.endswith(".vtp") else vtk.vtkXMLUnstructuredGridReader()
     r.SetFileName(path)
     r.Update()
     out = r.GetOutput()
-    if out.GetNumberOfPoints() == 0 and not os.path.exists(path):
-        raise FileNotFoundError(path)
     if path.endswith(".vtu"):
         gf = vtk.vtkGeometryFilter()
         gf.SetInputData(out)
@@ -356,8 +356,9 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
     'front' (along -x), 'top' (down -z) or 'iso'.  ``color_by``: 'family'
     (categorical), 'size' (equivalent diameter [m]) or 'velocity' (|v|
     [m/s]), with a colour legend.  ``slice``: thickness [m] of the slab,
-    normal to the viewing direction through the middle of the container,
-    whose grains (by centre) are shown -- a cut through the packing.
+    normal to the viewing direction ('iso': normal to y) through the middle
+    of the container, whose grains (by centre) are shown -- a cut through
+    the packing.
     ``title``: text at the top (default: grain count and colouring).
 
     Without ``DISPLAY`` (or ``in_process=False``) the picture is made by a
