@@ -38,6 +38,21 @@ void Ellipsoid::postLoad(Ellipsoid&)
 	if (!(std::isnan(semiAxes[0]) && std::isnan(semiAxes[1]) && std::isnan(semiAxes[2]))) checkSemiAxes(semiAxes);
 }
 
+void Ellipsoid::pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::python::dict& kw)
+{
+	namespace py = ::boost::python;
+	if (py::len(args) > 1) throw std::invalid_argument("Ellipsoid takes at most one positional argument, semiAxes=(a,b,c) [m]");
+	if (py::len(args) == 1) {
+		if (kw.has_key("semiAxes")) throw std::invalid_argument("Ellipsoid: semiAxes given both as positional and keyword argument");
+		kw["semiAxes"] = args[0];
+		args           = py::tuple();
+	}
+	if (!kw.has_key("semiAxes")) throw std::invalid_argument("Ellipsoid needs its semi-axes: Ellipsoid(semiAxes=(a,b,c)) [m]");
+	py::extract<Vector3r> s(kw["semiAxes"]);
+	if (!s.check()) throw std::invalid_argument("Ellipsoid.semiAxes must be a sequence of 3 numbers [m]");
+	checkSemiAxes(s());
+}
+
 ::boost::python::dict Ellipsoid::pyDictCustom() const
 {
 	::boost::python::dict ret;
@@ -48,10 +63,12 @@ void Ellipsoid::postLoad(Ellipsoid&)
 void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body* b)
 {
 	const Ellipsoid* e = static_cast<const Ellipsoid*>(cm.get());
+	// Unreachable from Python (the constructor and the setter validate); a shape made
+	// invalid from C++ gets no bound rather than a NaN box (this runs in an OpenMP loop,
+	// where an exception would terminate YADE).
 	if (!(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite())) {
-		std::ostringstream msg;
-		msg << "Bo1_Ellipsoid_Aabb: body #" << (b ? b->id : -1) << " has invalid Ellipsoid.semiAxes " << e->semiAxes.transpose();
-		throw std::runtime_error(msg.str());
+		bv.reset();
+		return;
 	}
 	const bool firstBound = !bv;
 	if (firstBound) bv = shared_ptr<Bound>(new Aabb);

@@ -12,7 +12,8 @@ namespace yade {
  * The semi-axes are validated whenever they are set from Python (attribute or
  * constructor keyword): non-positive, NaN or infinite values raise ValueError.
  * The Python getter returns a copy, so ``shape.semiAxes[0] = -1`` cannot
- * bypass the check (it changes only the copy); assign the whole vector.
+ * bypass the check (it changes only the copy); assign the whole vector. The
+ * Python constructor requires the semi-axes, so a scene cannot hold an unset one.
  */
 class Ellipsoid : public Shape {
 public:
@@ -22,6 +23,8 @@ public:
 	void        setSemiAxes(const Vector3r& s);
 	void        postLoad(Ellipsoid&);
 	::boost::python::dict pyDictCustom() const override;
+	//! Python constructor: semiAxes are required, as Ellipsoid((a,b,c)) or Ellipsoid(semiAxes=(a,b,c))
+	void pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::python::dict& kw) override;
 
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Ellipsoid,Shape,"Ellipsoidal particle (ellipack). The body frame is the principal frame: the ellipsoid is :math:`(x/a)^2+(y/b)^2+(z/c)^2\\le 1` in body coordinates, with :math:`(a,b,c)` = :yref:`semiAxes<Ellipsoid.semiAxes>`. Create bodies with ``ellipack.ellipsoid(...)`` so that mass and inertia are consistent.",

@@ -26,6 +26,25 @@ if _yade.config.version != _buildinfo.YADE_VERSION:
 
 from . import _ellipack  # noqa: E402  (registers the C++ classes on first import)
 
+
+def _refresh_dispatchers(engines):
+    """Re-size the dispatch tables of dispatchers built before ellipack's classes had
+    class indices (e.g. YADE's default engines): re-assigning the functors re-builds
+    the table, as loading a scene does. Without it, dispatching an Ellipsoid there
+    would index past the table's end."""
+    for e in engines:
+        dispatchers = [e] if isinstance(e, _wrapper.Dispatcher) else []
+        for attr in ('boundDispatcher', 'geomDispatcher', 'physDispatcher', 'lawDispatcher'):
+            d = getattr(e, attr, None)
+            if isinstance(d, _wrapper.Dispatcher):
+                dispatchers.append(d)
+        for d in dispatchers:
+            d.functors = list(d.functors)
+
+
+if _ellipack.registeredClasses:
+    _refresh_dispatchers(_yade.O.engines)
+
 from .bodies import ellipsoid, massProperties  # noqa: E402
 
 #: names of ellipack's YADE classes (all present in yade.wrapper)

@@ -14,9 +14,12 @@ DEFAULT_COLOR = (0.85, 0.65, 0.35)
 
 def _vector3(value, name):
     try:
-        v = Vector3(*[float(x) for x in value])
+        xs = [float(x) for x in value]
     except (TypeError, ValueError):
-        raise TypeError('%s must be a sequence of 3 numbers, got %r' % (name, value)) from None
+        xs = None
+    if xs is None or len(xs) != 3:
+        raise TypeError('%s must be a sequence of 3 numbers, got %r' % (name, value))
+    v = Vector3(*xs)
     if not all(math.isfinite(x) for x in v):
         raise ValueError('%s must be finite, got %r' % (name, tuple(v)))
     return v
