@@ -1,0 +1,481 @@
+// ellipack — framework-free contact kernel for ellipsoids (Eigen + std only).
+//
+// ALGORITHM (DESIGN.md §3, "The minimum-distance formulation").
+// For convex bodies 1, 2 with support functions h̃_i about their centres c_i,
+// the signed distance is
+//     dist = max_{|n|=1} g(n),   g(n) = n·d − h̃1(n) − h̃2(−n),   d = c2 − c1.      (1)
+// For ellipsoids h̃(n) = sqrt(n^T M n), M = R S² R^T (Ellipsoid.hpp), h̃(−n) = h̃(n).
+// ∇g = d − x1 − x2 = p2 − p1, with the support points p1 = c1 + M1 n/h1 (body 1,
+// direction n) and p2 = c2 − M2 n/h2 (body 2, direction −n).  At the maximiser
+// n* the tangential part of p2 − p1 vanishes: n* is the common normal, p1, p2 are
+// the closest points (apart) or the deepest points (overlap), dist = g(n*)
+// (< 0: minus the minimum-translation penetration depth).  This is the
+// common-normal / minimum-distance contact of Lin & Ng (1995, "Contact
+// detection algorithms for three-dimensional ellipsoids in discrete element
+// modelling", IJNAMG 19), Mustoe & Miyata (2001, "Material flow analyses of
+// noncircular-shaped granular media using discrete element methods", J. Eng.
+// Mech. 127) and Wellmann, Lillie & Wriggers (2008, "A contact detection
+// algorithm for superellipsoids based on the common-normal concept", Eng.
+// Comput. 25), written on the Gauss sphere of normals instead of on the surfaces.
+//
+// g is concave and 1-homogeneous on R³ (Euler: n·∇g = g, ∇²g n = 0), hence the
+// Riemannian Hessian on the unit sphere is
+//     Hess g = −P (∇²h1 + ∇²h2) P − g P,   P = I − n nᵀ,                           (2)
+// with ∇²h = (M − x xᵀ)/h.  In an orthonormal tangent basis (t1, t2) the 2×2 matrix
+//     A = Tᵀ(∇²h1 + ∇²h2)T + g I                                                   (3)
+// is the sum of the two radius-of-curvature tensors at p1, p2 plus the signed
+// distance: positive definite when apart (unique maximum), and possibly
+// indefinite when the depth exceeds the sum of the smallest curvature radii
+// (needle tips / disc rims in deep overlap: problem (1) is then non-convex).
+// The solver is a projected (tangent-plane) Newton ascent on the sphere:
+//     u = (A + σI)⁻¹ Tᵀ∇g,  n ← (n + T u)/|n + T u|,
+// Levenberg shift σ ≥ 0 keeps the step an ascent direction, |u| is capped by a
+// trust radius, and a backtracking line search accepts only non-decreasing g.
+// Working on the tangent plane removes the degeneracy of ∇²h along n (a sphere
+// has ∇²h = r P), so near-spheres are as well conditioned as spheres.  At a
+// stationary point with an indefinite A (saddle), the solver steps along the
+// negative-curvature direction and continues.  Cold start: best of several
+// seeds (centre line d, the exact normal of the co-axial case (N1+N2)⁻²d with
+// N = R S Rᵀ, the normals M1⁻¹d and M2⁻¹d, and, when overlapping, the six
+// principal axes); with overlap, `restarts` further Newton runs from the next
+// seeds keep the best maximum.  Warm start: the given normal (or d if better).
+//
+// GUARANTEE.  Only ascent steps are accepted and g(n) ≤ dist for every unit n,
+// so whatever the status, `distance` is a LOWER bound of the true signed
+// distance (penetration depth is never under-estimated), p1 lies exactly on
+// the surface of body 1 and p2 on that of body 2 (up to rounding).
+//
+// CONVENTIONS.  normal_W unit, from body 1 to body 2; distance > 0 apart,
+// < 0 overlapping (penetration depth = −distance, as ScGeom.penetrationDepth);
+// point_W = (p1 + p2)/2.  All computations use d = c2 − c1 (coordinates
+// relative to body 1's centre), so large translations cost only the rounding
+// of d.  residual = |P (p2 − p1)| [m], the tangential mismatch of the contact
+// points (0 exactly at the common normal); converged means
+// residual ≤ tolerance · Lref, Lref = smallest semi-axis of the pair, or (flat or
+// degenerate maxima, where the normal is ill-determined but the depth is not) the
+// Newton model's predicted increase ½ bᵀA⁻¹b of g is ≤ tolerance² · Lref.
+// Normal-angle error ≈ residual / λmin(A); depth error ≈ residual²/(2 λmin(A)).
+// CENTRES COINCIDE (|d| ≤ coincidentCentreTolerance·Lref): g(n) = g(−n), the
+// result is the minimum push-out (direction minimising h1 + h2), the sign of the
+// normal is chosen so that its largest-magnitude component is positive, and
+// status = Degenerate (the values are still valid).
+// INVALID INPUT (non-finite numbers, semi-axis ≤ 0): status = Degenerate,
+// distance = NaN.
+//
+// KNOWN FAILURE MODES.  In deep overlaps of very elongated bodies (depth larger
+// than the sum of the tip curvature radii, e.g. two 1:20 needles tip to tip
+// overlapping by more than c²/a·2) problem (1) has several local maxima; a warm
+// start follows the local one (continuity in time) and a cold start finds the
+// global one only if one of the seeds lies in its basin (restarts help).  The
+// Fast preset stops after one step and flags IterationCap when not converged.
+// No heap allocation and no static mutable state on any path (OpenMP safe).
+#pragma once
+
+#include "Ellipsoid.hpp"
+
+#include <Eigen/LU>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace ellipack {
+namespace kernel {
+
+enum class Accuracy { Fast, Balanced, Exact };
+
+enum class ContactStatus {
+	Converged,    ///< residual ≤ tolerance·Lref (a local maximum of (1), the global one when apart)
+	Separated,    ///< proven apart by more than separationMargin (bounding spheres or an iterate); values are a lower bound
+	IterationCap, ///< maxIterations reached or line search stalled before convergence; values = best iterate (bounded)
+	Degenerate    ///< centres coincide (values valid, normal sign by convention) or invalid input (distance NaN)
+};
+
+template <class T> struct ContactOptions {
+	/// Convergence: residual |P(p2−p1)| ≤ tolerance · Lref, Lref = smallest semi-axis, or the
+	/// Newton model's predicted increase of g ≤ tolerance² · Lref (flat / degenerate maxima) [-].
+	T tolerance = T(1e-9);
+	/// Newton steps allowed (a saddle escape counts as one).
+	int maxIterations = 20;
+	/// Early exit: stop as soon as a lower bound of the distance exceeds this [m].
+	/// 0 = stop as soon as the pair is proven apart; +inf = always converge.
+	T separationMargin = T(0);
+	/// Extra Newton runs from further cold-start seeds when the pair overlaps deeply (non-convex case).
+	int restarts = 2;
+	/// Restarts only if the depth exceeds this · (ρmin1 + ρmin2), ρmin = s_min²/s_max the smallest
+	/// curvature radius of each body (below that the problem behaves as convex in practice) [-].
+	T restartDepthRatio = T(0.5);
+	/// Largest tangent-plane step per iteration [rad].
+	T trustRadius = T(0.6);
+	/// Halvings of the step in the line search before giving up.
+	int maxBacktracks = 30;
+	/// Levenberg floor: smallest eigenvalue of A kept ≥ this · max(|λmax(A)|, Lref) [-].
+	T minCurvatureRatio = T(1e-10);
+	/// |c2 − c1| ≤ this · Lref counts as coincident centres [-].
+	T coincidentCentreTolerance = T(1e-12);
+
+	static ContactOptions preset(Accuracy a)
+	{
+		ContactOptions o;
+		switch (a) {
+			case Accuracy::Fast:
+				o.tolerance     = T(1e-6);
+				o.maxIterations = 1;
+				o.restarts      = 0;
+				break;
+			case Accuracy::Balanced:
+				o.tolerance     = T(1e-9);
+				o.maxIterations = 20;
+				o.restarts      = 2;
+				break;
+			case Accuracy::Exact:
+				o.tolerance     = T(1e-12);
+				o.maxIterations = 60;
+				o.restarts      = 4;
+				break;
+		}
+		return o;
+	}
+};
+
+template <class T> struct ContactResult {
+	ContactStatus status = ContactStatus::Degenerate;
+	Vec3<T>       normal_W; ///< unit, from body 1 to body 2
+	Vec3<T>       p1_W;     ///< point on body 1's surface
+	Vec3<T>       p2_W;     ///< point on body 2's surface
+	Vec3<T>       point_W;  ///< (p1 + p2)/2
+	T             distance;  ///< signed: > 0 apart, < 0 overlapping [m]
+	int           iterations = 0;
+	T             residual;  ///< |P(p2 − p1)| at the returned normal [m]
+	/// true if distance < 0 (overlap), whatever the status.
+	bool overlapping() const { return distance < T(0); }
+	/// Penetration depth, −distance [m].
+	T penetrationDepth() const { return -distance; }
+};
+
+namespace detail {
+
+	template <class T> struct Iterate {
+		Vec3<T>        n;    // unit normal
+		T              g;    // g(n)
+		SupportData<T> s1;   // body 1 at +n
+		SupportData<T> s2;   // body 2 at +n (its support point is c2 − s2.x)
+		Vec3<T>        grad; // ∇g = d − x1 − x2 = p2 − p1
+	};
+
+	// Problem (1) for two ellipsoids, or a point (body 1, h1 ≡ 0) and an ellipsoid.
+	template <class T> struct PairProblem {
+		Vec3<T> d;        // c2 − c1
+		Mat3<T> M1, M2;   // shape matrices (M1 unused if point1)
+		bool    point1 = false;
+		T       scale;    // |d| + sizes: magnitude of the terms of g, for the rounding slack
+
+		void eval(const Vec3<T>& n, Iterate<T>& it) const
+		{
+			it.n  = n;
+			it.s2 = evalSupport(M2, n);
+			if (point1) {
+				it.s1.h = T(0);
+				it.s1.x.setZero();
+			} else
+				it.s1 = evalSupport(M1, n);
+			it.g    = n.dot(d) - it.s1.h - it.s2.h;
+			it.grad = d - it.s1.x - it.s2.x;
+		}
+		Mat3<T> hessian(const Iterate<T>& it) const
+		{
+			Mat3<T> H = supportHessian(M2, it.s2);
+			if (!point1) H += supportHessian(M1, it.s1);
+			return H;
+		}
+	};
+
+	template <class T> inline T roundingSlack(T scale) { return T(16) * std::numeric_limits<T>::epsilon() * scale; }
+
+	struct MaximiseOut {
+		int  iterations = 0;
+		bool converged  = false;
+		bool separated  = false;
+	};
+
+	template <class T> inline T tangentialResidual(const Iterate<T>& it) { return (it.grad - it.n.dot(it.grad) * it.n).norm(); }
+
+	// Safeguarded tangent-plane Newton ascent of g on the unit sphere, eqs. (2)-(3).
+	template <class T>
+	MaximiseOut maximise(const PairProblem<T>& P, Iterate<T>& cur, const ContactOptions<T>& opt, T Lref, int iterBudget)
+	{
+		using std::abs;
+		using std::max;
+		using std::sqrt;
+		MaximiseOut out;
+		const T     tolAbs = opt.tolerance * Lref;
+		const T     slack  = roundingSlack(P.scale);
+		int         escapes = 0;
+		Iterate<T>  trial;
+		for (;;) {
+			if (cur.g > opt.separationMargin) {
+				out.separated = true;
+				return out;
+			}
+			const Vec3<T> gt  = cur.grad - cur.n.dot(cur.grad) * cur.n;
+			const T       res = gt.norm();
+			Vec3<T>       t1, t2;
+			tangentBasis(cur.n, t1, t2);
+			const Mat3<T> H   = P.hessian(cur);
+			const Vec3<T> Ht1 = H * t1, Ht2 = H * t2;
+			const T       a = t1.dot(Ht1) + cur.g, b = t1.dot(Ht2), c = t2.dot(Ht2) + cur.g;
+			const T       m = T(0.5) * (a + c), r = sqrt(T(0.25) * (a - c) * (a - c) + b * b);
+			const T       lmin = m - r, lmax = m + r;
+			const T       floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
+			// Newton model's predicted increase of g, 1/2 b^T A^-1 b (A positive definite only)
+			const T r1 = t1.dot(gt), r2 = t2.dot(gt);
+			const T detA = a * c - b * b;
+			const T gain = (lmin > T(0)) ? T(0.5) * (c * r1 * r1 - T(2) * b * r1 * r2 + a * r2 * r2) / detA : std::numeric_limits<T>::infinity();
+			if (res <= tolAbs || gain <= tolAbs * opt.tolerance) {
+				if (lmin >= -floorA || escapes >= 2 || out.iterations >= iterBudget) {
+					out.converged = true;
+					return out;
+				}
+				// Saddle / minimum of g on the sphere: step along the negative-curvature direction.
+				++escapes;
+				Vec2<T> v = (abs(a - lmin) > abs(c - lmin)) ? Vec2<T>(b, lmin - a) : Vec2<T>(lmin - c, b);
+				if (v.norm() == T(0)) v = Vec2<T>(T(1), T(0));
+				v.normalize();
+				const Vec3<T> w       = v[0] * t1 + v[1] * t2;
+				bool          escaped = false;
+				T             th      = opt.trustRadius;
+				for (int k = 0; k < opt.maxBacktracks && !escaped; ++k, th *= T(0.5))
+					for (int sgn = -1; sgn <= 1 && !escaped; sgn += 2) {
+						P.eval((cur.n + T(sgn) * th * w).normalized(), trial);
+						if (trial.g > cur.g + slack) {
+							cur     = trial;
+							escaped = true;
+						}
+					}
+				++out.iterations;
+				if (!escaped) {
+					out.converged = true;
+					return out;
+				}
+				continue;
+			}
+			if (out.iterations >= iterBudget) return out;
+			const T       shift = (lmin < floorA) ? floorA - lmin : T(0);
+			const T       as = a + shift, cs = c + shift;
+			const T       det = as * cs - b * b;
+			Vec2<T>       u((cs * r1 - b * r2) / det, (as * r2 - b * r1) / det);
+			const T       un = u.norm();
+			if (!(un <= opt.trustRadius)) u *= opt.trustRadius / un; // also catches NaN
+			if (!u.allFinite()) u = Vec2<T>(r1, r2) * (opt.trustRadius / max(res, std::numeric_limits<T>::min()));
+			T    step     = T(1);
+			bool accepted = false;
+			for (int k = 0; k < opt.maxBacktracks; ++k, step *= T(0.5)) {
+				P.eval((cur.n + step * (u[0] * t1 + u[1] * t2)).normalized(), trial);
+				if (trial.g >= cur.g - slack) {
+					accepted = true;
+					break;
+				}
+			}
+			++out.iterations;
+			if (!accepted) return out; // stalled at the rounding floor: not converged
+			cur = trial;
+		}
+	}
+
+	template <class T> inline bool validEllipsoid(const Ellipsoid<T>& e)
+	{
+		return e.c_W.allFinite() && e.R_WB.allFinite() && e.s.allFinite() && e.s.minCoeff() > T(0);
+	}
+
+	template <class T> inline Vec3<T> signConvention(const Vec3<T>& n)
+	{
+		int k;
+		n.cwiseAbs().maxCoeff(&k);
+		return n[k] < T(0) ? Vec3<T>(-n) : n;
+	}
+
+	// Cold-start seed directions (unit), at most 10.
+	template <class T> struct Seeds {
+		std::array<Vec3<T>, 10> n;
+		std::array<T, 10>       g;
+		int                     count = 0;
+		void add(const Vec3<T>& v)
+		{
+			const T nn = v.norm();
+			if (!(nn > T(0)) || !v.allFinite()) return;
+			n[count++] = v / nn;
+		}
+	};
+
+	template <class T>
+	void ellipsoidSeeds(const PairProblem<T>& P, const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, bool withAxes, Seeds<T>& S)
+	{
+		const Vec3<T>& d = P.d;
+		if (!withAxes) {
+			S.add(d);
+			// Exact normal when both ellipsoids share their axes: Minkowski sum is the ellipsoid N1+N2.
+			const Mat3<T> K  = shapeMatrixSqrt(e1) + shapeMatrixSqrt(e2);
+			const Mat3<T> Ki = K.inverse();
+			S.add(Ki * (Ki * d));
+			S.add(e1.R_WB * (e1.R_WB.transpose() * d).cwiseQuotient(e1.s.cwiseProduct(e1.s)));
+			S.add(e2.R_WB * (e2.R_WB.transpose() * d).cwiseQuotient(e2.s.cwiseProduct(e2.s)));
+		} else {
+			for (int k = 0; k < 3; ++k) {
+				const Vec3<T> a1 = e1.R_WB.col(k), a2 = e2.R_WB.col(k);
+				S.add(a1.dot(d) < T(0) ? Vec3<T>(-a1) : a1);
+				S.add(a2.dot(d) < T(0) ? Vec3<T>(-a2) : a2);
+			}
+		}
+	}
+
+	template <class T> ContactResult<T> invalidResult()
+	{
+		ContactResult<T> r;
+		const T          nan = std::numeric_limits<T>::quiet_NaN();
+		r.status             = ContactStatus::Degenerate;
+		r.normal_W           = Vec3<T>(T(1), T(0), T(0));
+		r.p1_W = r.p2_W = r.point_W = Vec3<T>::Constant(nan);
+		r.distance                  = nan;
+		r.residual                  = nan;
+		return r;
+	}
+
+} // namespace detail
+
+/// Signed distance / common normal of two ellipsoids (see the header comment).
+template <class T>
+ContactResult<T> contactEllipsoidEllipsoid(
+        const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W = nullptr)
+{
+	using std::sqrt;
+	if (!detail::validEllipsoid(e1) || !detail::validEllipsoid(e2)) return detail::invalidResult<T>();
+	detail::PairProblem<T> P;
+	P.d              = e2.c_W - e1.c_W;
+	P.M1             = shapeMatrix(e1);
+	P.M2             = shapeMatrix(e2);
+	const T R1       = boundingRadius(e1), R2 = boundingRadius(e2);
+	const T Lref     = std::min(e1.s.minCoeff(), e2.s.minCoeff());
+	const T dn       = P.d.norm();
+	P.scale          = dn + R1 + R2;
+	const bool coinc = !(dn > opt.coincidentCentreTolerance * Lref);
+
+	detail::Iterate<T>    cur;
+	detail::MaximiseOut   mo;
+	bool                  cold = true;
+	detail::Seeds<T>      S;
+	ContactStatus         status;
+	if (!coinc && dn - R1 - R2 > opt.separationMargin) { // bounding spheres apart: g(d̂) ≥ |d| − R1 − R2
+		P.eval(P.d / dn, cur);
+		mo.separated = true;
+	} else {
+		if (warmNormal_W && warmNormal_W->allFinite() && warmNormal_W->norm() > T(0)) {
+			cold = false;
+			P.eval(warmNormal_W->normalized(), cur);
+			if (!coinc) {
+				detail::Iterate<T> alt;
+				P.eval(P.d / dn, alt);
+				if (alt.g > cur.g) cur = alt;
+			}
+		} else {
+			if (!coinc) detail::ellipsoidSeeds(P, e1, e2, false, S);
+			int first = S.count;
+			detail::Iterate<T> tmp;
+			T best = -std::numeric_limits<T>::infinity();
+			for (int i = 0; i < S.count; ++i) {
+				P.eval(S.n[i], tmp);
+				S.g[i] = tmp.g;
+				if (tmp.g > best) { best = tmp.g; cur = tmp; }
+			}
+			if (coinc || best < T(0)) { // overlapping: add the principal axes
+				detail::ellipsoidSeeds(P, e1, e2, true, S);
+				for (int i = first; i < S.count; ++i) {
+					P.eval(S.n[i], tmp);
+					S.g[i] = tmp.g;
+					if (tmp.g > best) { best = tmp.g; cur = tmp; }
+				}
+			}
+		}
+		mo = detail::maximise(P, cur, opt, Lref, opt.maxIterations);
+		const T rhoMin = e1.s.minCoeff() * e1.s.minCoeff() / R1 + e2.s.minCoeff() * e2.s.minCoeff() / R2;
+		if (cold && !mo.separated && -cur.g > opt.restartDepthRatio * rhoMin && opt.restarts > 0) {
+			// Non-convex case: further runs from the best remaining distinct seeds.
+			std::array<Vec3<T>, 12> used;
+			int                    nUsed = 0;
+			used[nUsed++]                = cur.n;
+			for (int r = 0; r < opt.restarts; ++r) {
+				int bi = -1;
+				for (int i = 0; i < S.count; ++i) {
+					bool dup = false;
+					for (int j = 0; j < nUsed; ++j)
+						if (S.n[i].dot(used[j]) > T(0.98)) dup = true;
+					if (!dup && (bi < 0 || S.g[i] > S.g[bi])) bi = i;
+				}
+				if (bi < 0) break;
+				detail::Iterate<T> alt;
+				P.eval(S.n[bi], alt);
+				used[nUsed++] = S.n[bi];
+				S.g[bi]       = -std::numeric_limits<T>::infinity();
+				detail::MaximiseOut mo2 = detail::maximise(P, alt, opt, Lref, opt.maxIterations);
+				mo.iterations += mo2.iterations;
+				used[nUsed++] = alt.n;
+				if (alt.g > cur.g) {
+					cur          = alt;
+					mo.converged = mo2.converged;
+					mo.separated = mo2.separated;
+				}
+				if (nUsed + 2 > 12) break;
+			}
+		}
+	}
+	if (mo.separated) status = ContactStatus::Separated;
+	else if (coinc) status = ContactStatus::Degenerate;
+	else status = mo.converged ? ContactStatus::Converged : ContactStatus::IterationCap;
+	if (coinc && dn == T(0)) {
+		const Vec3<T> n2 = detail::signConvention(cur.n);
+		if (n2.dot(cur.n) < T(0)) P.eval(n2, cur);
+	}
+	ContactResult<T> r;
+	r.status     = status;
+	r.normal_W   = cur.n;
+	r.p1_W       = e1.c_W + cur.s1.x;
+	r.p2_W       = e2.c_W - cur.s2.x;
+	r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
+	r.distance   = cur.g;
+	r.iterations = mo.iterations;
+	r.residual   = detail::tangentialResidual(cur);
+	return r;
+}
+
+/// Sphere (body 1) – ellipsoid: the general solver with equal axes (identical results).
+template <class T>
+ContactResult<T> contactSphereEllipsoid(
+        const detail::NoDeduce<Vec3<T>>& c_W, detail::NoDeduce<T> radius, const Ellipsoid<T>& e, const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W = nullptr)
+{
+	const Ellipsoid<T> s { c_W, Mat3<T>::Identity(), Vec3<T>::Constant(radius) };
+	return contactEllipsoidEllipsoid(s, e, opt, warmNormal_W);
+}
+
+/// Plane (body 1, half-space behind the plane) – ellipsoid, closed form.
+/// planeNormal_W: unit, pointing to the side where the ellipsoid is; normal_W = planeNormal_W.
+template <class T> ContactResult<T> contactPlaneEllipsoid(const detail::NoDeduce<Vec3<T>>& planePoint_W, const detail::NoDeduce<Vec3<T>>& planeNormal_W, const Ellipsoid<T>& e)
+{
+	if (!detail::validEllipsoid(e) || !planePoint_W.allFinite() || !planeNormal_W.allFinite()) return detail::invalidResult<T>();
+	const Vec3<T>        n  = planeNormal_W.normalized();
+	const SupportData<T> sd = evalSupport(shapeMatrix(e), n);
+	ContactResult<T>     r;
+	r.status     = ContactStatus::Converged;
+	r.normal_W   = n;
+	r.distance   = n.dot(e.c_W - planePoint_W) - sd.h;
+	r.p2_W       = e.c_W - sd.x;
+	r.p1_W       = r.p2_W - r.distance * n;
+	r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
+	r.iterations = 0;
+	r.residual   = T(0);
+	return r;
+}
+
+} // namespace kernel
+} // namespace ellipack
+
+#include "Polytope.hpp"
+#include "Overlap.hpp"

@@ -1,0 +1,196 @@
+// ellipack — framework-free ellipsoid geometry (Eigen + std only).
+//
+// An ellipsoid E = { x : (x-c)^T A (x-c) <= 1 },  A = R S^-2 R^T,
+// with centre c_W, rotation R_WB (body -> world, columns = body axes in world)
+// and semi-axes s = (a, b, c) along the body axes.
+//
+// Everything the contact routines need is expressed through ONE object, the
+// world-frame "shape matrix" M_W = R S^2 R^T (= A^-1).  Support function about
+// the centre, its gradient (= support offset) and Hessian (DESIGN.md §3):
+//     h(n)      = sqrt(n^T M n)                      (1-homogeneous, convex)
+//     ∇h(n)     = x(n) = M n / h(n)                  (support point - centre)
+//     ∇²h(n)    = (M - x x^T) / h(n)                 (H n = 0: rank 2)
+// Restricted to the tangent plane of a unit n, ∇²h is the tensor of principal
+// radii of curvature at the surface point with outward normal n; this is how
+// principalCurvatureRadii() is computed (same code as the contact solver).
+//
+// Conventions: frames in names (_W world, _B body); lengths in metres; n need
+// not be unit for h and x (homogeneity), but must be non-zero.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <limits>
+
+namespace ellipack {
+namespace kernel {
+
+template <class T> using Vec3 = Eigen::Matrix<T, 3, 1>;
+template <class T> using Vec2 = Eigen::Matrix<T, 2, 1>;
+template <class T> using Mat3 = Eigen::Matrix<T, 3, 3>;
+template <class T> using Mat2 = Eigen::Matrix<T, 2, 2>;
+
+namespace detail {
+	template <class X> struct NoDeduceImpl { using type = X; };
+	/// Parameter type excluded from template deduction (so Eigen expressions convert).
+	template <class X> using NoDeduce = typename NoDeduceImpl<X>::type;
+} // namespace detail
+
+template <class T> struct Ellipsoid {
+	Vec3<T> c_W;  ///< centre, world frame [m]
+	Mat3<T> R_WB; ///< rotation body -> world (columns = body axes in world)
+	Vec3<T> s;    ///< semi-axes along body x, y, z [m], all > 0
+};
+
+/// Value and gradient of the support function at one direction.
+template <class T> struct SupportData {
+	T       h; ///< h(n) = sqrt(n^T M n) [m·|n|]
+	Vec3<T> x; ///< ∇h(n) = M n / h: support point minus centre [m]
+};
+
+/// World-frame shape matrix M_W = R S^2 R^T (symmetric positive definite).
+template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e)
+{
+	const Mat3<T> B = e.R_WB * e.s.asDiagonal(); // B B^T = M
+	Mat3<T>       M;
+	for (int i = 0; i < 3; ++i)
+		for (int j = i; j < 3; ++j) M(i, j) = M(j, i) = B.row(i).dot(B.row(j));
+	return M;
+}
+
+/// Square root of the shape matrix, N_W = R S R^T (used for cold-start seeds).
+template <class T> inline Mat3<T> shapeMatrixSqrt(const Ellipsoid<T>& e)
+{
+	return e.R_WB * e.s.asDiagonal() * e.R_WB.transpose();
+}
+
+/// Support function h and its gradient x = M n / h for a precomputed M.
+template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const Vec3<T>& n_W)
+{
+	using std::sqrt;
+	const Vec3<T> Mn = M_W * n_W;
+	const T       h  = sqrt(n_W.dot(Mn));
+	return SupportData<T> { h, Mn / h };
+}
+
+/// Hessian of h at the direction where `sd` was evaluated: (M - x x^T) / h.
+template <class T> inline Mat3<T> supportHessian(const Mat3<T>& M_W, const SupportData<T>& sd)
+{
+	return (M_W - sd.x * sd.x.transpose()) / sd.h;
+}
+
+/// Support function about the centre, h(n_W) = sqrt(n^T R S^2 R^T n).
+template <class T> inline T supportFunction(const Ellipsoid<T>& e, const Vec3<T>& n_W)
+{
+	return evalSupport(shapeMatrix(e), n_W).h;
+}
+
+/// Support point c + M n / h(n): the surface point with outward normal n.
+template <class T> inline Vec3<T> supportPoint(const Ellipsoid<T>& e, const Vec3<T>& n_W)
+{
+	return e.c_W + evalSupport(shapeMatrix(e), n_W).x;
+}
+
+/// Gradient of h at n (= supportPoint - centre).
+template <class T> inline Vec3<T> supportGradient(const Ellipsoid<T>& e, const Vec3<T>& n_W)
+{
+	return evalSupport(shapeMatrix(e), n_W).x;
+}
+
+/// Hessian of h at n.
+template <class T> inline Mat3<T> supportHessian(const Ellipsoid<T>& e, const Vec3<T>& n_W)
+{
+	const Mat3<T> M = shapeMatrix(e);
+	return supportHessian(M, evalSupport(M, n_W));
+}
+
+/// Half-extents of the world axis-aligned bounding box: sqrt(sum_j (R_ij s_j)^2)
+/// (= h(e_i), exact: every face of the box touches the ellipsoid).
+template <class T> inline Vec3<T> aabbHalfExtents(const Ellipsoid<T>& e)
+{
+	return (e.R_WB * e.s.asDiagonal()).rowwise().norm();
+}
+
+/// Radius of the smallest centred bounding sphere (largest semi-axis).
+template <class T> inline T boundingRadius(const Ellipsoid<T>& e) { return e.s.maxCoeff(); }
+
+/// Volume 4/3 π a b c [m^3].
+template <class T> inline T volume(const Vec3<T>& s)
+{
+	return T(4) / T(3) * T(3.14159265358979323846264338327950288L) * s[0] * s[1] * s[2];
+}
+
+/// Principal moments of inertia about the body axes, m/5 (b²+c², a²+c², a²+b²).
+template <class T> inline Vec3<T> principalInertia(const Vec3<T>& s, T mass)
+{
+	const Vec3<T> q = s.cwiseProduct(s);
+	return mass / T(5) * Vec3<T>(q[1] + q[2], q[0] + q[2], q[0] + q[1]);
+}
+
+/// (x-c)^T A (x-c): < 1 inside, = 1 on the surface, > 1 outside.
+template <class T> inline T implicitValue(const Ellipsoid<T>& e, const Vec3<T>& p_W)
+{
+	const Vec3<T> q_B = e.R_WB.transpose() * (p_W - e.c_W);
+	return q_B.cwiseQuotient(e.s).squaredNorm();
+}
+
+/// True if p_W is inside or on the ellipsoid.
+template <class T> inline bool inside(const Ellipsoid<T>& e, const Vec3<T>& p_W) { return implicitValue(e, p_W) <= T(1); }
+
+/// Outward unit normal at a surface point (gradient of the implicit function).
+template <class T> inline Vec3<T> surfaceNormal(const Ellipsoid<T>& e, const Vec3<T>& p_W)
+{
+	const Vec3<T> q_B = e.R_WB.transpose() * (p_W - e.c_W);
+	return (e.R_WB * q_B.cwiseQuotient(e.s.cwiseProduct(e.s))).normalized();
+}
+
+/// Orthonormal tangent basis (t1, t2) of a unit vector n, branch-free
+/// (Duff et al., "Building an orthonormal basis, revisited", JCGT 2017).
+template <class T> inline void tangentBasis(const Vec3<T>& n, Vec3<T>& t1, Vec3<T>& t2)
+{
+	using std::copysign;
+	const T sg = copysign(T(1), n[2]);
+	const T a  = T(-1) / (sg + n[2]);
+	const T b  = n[0] * n[1] * a;
+	t1         = Vec3<T>(T(1) + sg * n[0] * n[0] * a, sg * b, -sg * n[0]);
+	t2         = Vec3<T>(b, sg + n[1] * n[1] * a, -n[1]);
+}
+
+/// Principal radii of curvature at the surface point p_W (smaller first) [m].
+/// Eigenvalues of ∇²h restricted to the tangent plane at the outward normal of p.
+/// At the tip of the a-axis they are (min, max) of (b²/a, c²/a).
+template <class T> inline Vec2<T> principalCurvatureRadii(const Ellipsoid<T>& e, const Vec3<T>& p_W)
+{
+	using std::sqrt;
+	const Vec3<T> n = surfaceNormal(e, p_W);
+	const Mat3<T> M = shapeMatrix(e);
+	const Mat3<T> H = supportHessian(M, evalSupport(M, n));
+	Vec3<T>       t1, t2;
+	tangentBasis(n, t1, t2);
+	const T a = t1.dot(H * t1), b = t1.dot(H * t2), c = t2.dot(H * t2);
+	const T m = T(0.5) * (a + c), r = sqrt(T(0.25) * (a - c) * (a - c) + b * b);
+	return Vec2<T>(m - r, m + r);
+}
+
+/// Mean-curvature radius 2/(1/ρ1 + 1/ρ2) at a surface point [m].
+template <class T> inline T meanCurvatureRadius(const Ellipsoid<T>& e, const Vec3<T>& p_W)
+{
+	const Vec2<T> r = principalCurvatureRadii(e, p_W);
+	return T(2) * r[0] * r[1] / (r[0] + r[1]);
+}
+
+/// Gaussian-curvature radius sqrt(ρ1 ρ2) at a surface point (Hertz equivalent radius) [m].
+template <class T> inline T gaussianCurvatureRadius(const Ellipsoid<T>& e, const Vec3<T>& p_W)
+{
+	using std::sqrt;
+	const Vec2<T> r = principalCurvatureRadii(e, p_W);
+	return sqrt(r[0] * r[1]);
+}
+
+/// Distance from the centre to the support plane along unit n (= h(n)), the
+/// "radius along the normal" used as branch length by sphere-based laws [m].
+template <class T> inline T radiusAlongNormal(const Ellipsoid<T>& e, const Vec3<T>& n_W) { return supportFunction(e, n_W); }
+
+} // namespace kernel
+} // namespace ellipack
