@@ -18,6 +18,8 @@ endif()
 set(ELLIPACK_YADE_SOURCES
   Ellipsoid.cpp
   PluginModule.cpp
+  VibrationEngine.cpp
+  Ig2_Ellipsoid.cpp
 )
 
 # Objects shared by the extension module and the link check.

@@ -6,7 +6,9 @@
 // does not know yet into Python classes in yade.wrapper and into the class-hierarchy
 // table (Omega::loadPlugins with an empty file list), restoring the list afterwards.
 #include "pkg/ellipsoid/Ellipsoid.hpp"
+#include "pkg/ellipsoid/Ig2_Ellipsoid.hpp"
 #include "pkg/ellipsoid/kernel/Ellipsoid.hpp"
+#include "pkg/ellipsoid/kernel/Overlap.hpp"
 
 #include <core/Body.hpp>
 #include <core/Clump.hpp>
@@ -97,6 +99,65 @@ namespace {
 		return boost::python::make_tuple(volume, Vector3r(ellipack::kernel::principalInertia(semiAxes, volume * density)));
 	}
 
+	ellipack::kernel::Ellipsoid<Real> toKernel(const Vector3r& pos, const Quaternionr& ori, const Vector3r& semiAxes)
+	{
+		Ellipsoid::checkSemiAxes(semiAxes);
+		if (!pos.allFinite()) throw std::invalid_argument("ellipsoid centre must be finite");
+		const Real n = ori.norm();
+		if (!(std::isfinite(n) && n > 0)) throw std::invalid_argument("ellipsoid orientation must be a finite, non-zero quaternion");
+		return ellipack::kernel::Ellipsoid<Real> { pos, ori.normalized().toRotationMatrix(), semiAxes };
+	}
+
+	const char* statusName(ellipack::kernel::ContactStatus s)
+	{
+		using S = ellipack::kernel::ContactStatus;
+		switch (s) {
+			case S::Converged: return "converged";
+			case S::Separated: return "separated";
+			case S::IterationCap: return "iterationCap";
+			case S::Degenerate: return "degenerate";
+		}
+		return "unknown";
+	}
+
+	// The kernel's ellipsoid–ellipsoid contact, for scripts and tests.
+	boost::python::dict contact(
+	        const Vector3r&          pos1,
+	        const Quaternionr&       ori1,
+	        const Vector3r&          semiAxes1,
+	        const Vector3r&          pos2,
+	        const Quaternionr&       ori2,
+	        const Vector3r&          semiAxes2,
+	        const string&            accuracy,
+	        Real                     tolerance,
+	        int                      maxIterations,
+	        const boost::python::object& warmNormal)
+	{
+		const auto opt = EllipsoidIGeomFunctor::makeOptions(accuracy, tolerance, maxIterations, "ellipack.contact");
+		const auto e1  = toKernel(pos1, ori1, semiAxes1);
+		const auto e2  = toKernel(pos2, ori2, semiAxes2);
+		Vector3r   warm;
+		bool       hasWarm = !warmNormal.is_none();
+		if (hasWarm) warm = boost::python::extract<Vector3r>(warmNormal)();
+		const auto          r = ellipack::kernel::contactEllipsoidEllipsoid(e1, e2, opt, hasWarm ? &warm : nullptr);
+		boost::python::dict d;
+		d["status"]           = statusName(r.status);
+		d["normal"]           = r.normal_W;
+		d["point1"]           = r.p1_W;
+		d["point2"]           = r.p2_W;
+		d["contactPoint"]     = r.point_W;
+		d["distance"]         = r.distance;
+		d["penetrationDepth"] = r.penetrationDepth();
+		d["iterations"]       = r.iterations;
+		d["residual"]         = r.residual;
+		return d;
+	}
+
+	bool overlap(const Vector3r& pos1, const Quaternionr& ori1, const Vector3r& semiAxes1, const Vector3r& pos2, const Quaternionr& ori2, const Vector3r& semiAxes2)
+	{
+		return ellipack::kernel::overlapEllipsoidEllipsoid(toKernel(pos1, ori1, semiAxes1), toKernel(pos2, ori2, semiAxes2));
+	}
+
 	// Attribute of a plugin functor as C++ sees it (layout check for ellipack's own classes).
 	Real boFunctorEnlargeFactor(const shared_ptr<Bo1_Ellipsoid_Aabb>& f) { return f->aabbEnlargeFactor; }
 
@@ -112,5 +173,11 @@ BOOST_PYTHON_MODULE(_ellipack)
 	py::def("_boFunctorEnlargeFactor", &yade::boFunctorEnlargeFactor, "aabbEnlargeFactor of a Bo1_Ellipsoid_Aabb as read by C++.");
 	py::def("massProperties", &yade::massProperties, (py::arg("semiAxes"), py::arg("density") = 1.0),
 	        "(volume [m³], principal inertia [kg·m²] about the body axes) of an ellipsoid with the given semi-axes [m] and density [kg/m³].");
+	py::def("contact", &yade::contact,
+	        (py::arg("pos1"), py::arg("ori1"), py::arg("semiAxes1"), py::arg("pos2"), py::arg("ori2"), py::arg("semiAxes2"),
+	         py::arg("accuracy") = "balanced", py::arg("tolerance") = -1., py::arg("maxIterations") = -1, py::arg("warmNormal") = py::object()),
+	        "Minimum-distance contact of two ellipsoids (centres [m], orientation quaternions, semi-axes [m]). Returns a dict: status, normal (unit, from 1 to 2), point1, point2 (on each surface), contactPoint (midpoint), distance (signed, < 0 overlapping) [m], penetrationDepth = -distance [m], iterations, residual [m].");
+	py::def("overlap", &yade::overlap, (py::arg("pos1"), py::arg("ori1"), py::arg("semiAxes1"), py::arg("pos2"), py::arg("ori2"), py::arg("semiAxes2")),
+	        "Exact overlap test of two ellipsoids (Perram–Wertheim contact function): True if they intersect.");
 	py::scope().attr("registeredClasses") = yade::registerNewClasses();
 }

@@ -46,11 +46,17 @@ if _ellipack.registeredClasses:
     _refresh_dispatchers(_yade.O.engines)
 
 from .bodies import ellipsoid, massProperties  # noqa: E402
+from ._ellipack import contact, overlap  # noqa: E402
+from .engines import engines, criticalTimeStep, checkTimeStep  # noqa: E402
 
 #: names of ellipack's YADE classes (all present in yade.wrapper)
-CLASSES = tuple(sorted(n for n in ('Ellipsoid', 'Bo1_Ellipsoid_Aabb') if hasattr(_wrapper, n)))
+CLASSES = tuple(sorted(n for n in ('Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'EllipsoidIGeomFunctor',
+                                   'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom',
+                                   'Ig2_Wall_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom',
+                                   'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine') if hasattr(_wrapper, n)))
 for _name in CLASSES:
     globals()[_name] = getattr(_wrapper, _name)
 
 __version__ = _buildinfo.VERSION
-__all__ = list(CLASSES) + ['ellipsoid', 'massProperties']
+__all__ = list(CLASSES) + ['ellipsoid', 'massProperties', 'contact', 'overlap', 'engines',
+                        'criticalTimeStep', 'checkTimeStep']

@@ -1,0 +1,205 @@
+// ellipack: ellipsoid Ig2 functors (see Ig2_Ellipsoid.hpp for the conventions).
+#include "pkg/ellipsoid/Ig2_Ellipsoid.hpp"
+#include "pkg/ellipsoid/kernel/Polytope.hpp"
+
+#include <core/Interaction.hpp>
+#include <core/Scene.hpp>
+
+#include <stdexcept>
+
+namespace yade {
+
+YADE_PLUGIN((EllipsoidIGeomFunctor)(Ig2_Ellipsoid_Ellipsoid_ScGeom)(Ig2_Sphere_Ellipsoid_ScGeom)(Ig2_Wall_Ellipsoid_ScGeom)(Ig2_Box_Ellipsoid_ScGeom)(
+        Ig2_Facet_Ellipsoid_ScGeom));
+
+namespace kernel = ellipack::kernel;
+
+EllipsoidIGeomFunctor::Options EllipsoidIGeomFunctor::makeOptions(const string& acc, Real tol, int maxIt, const string& who)
+{
+	kernel::Accuracy a;
+	if (acc == "fast") a = kernel::Accuracy::Fast;
+	else if (acc == "balanced")
+		a = kernel::Accuracy::Balanced;
+	else if (acc == "exact")
+		a = kernel::Accuracy::Exact;
+	else
+		throw std::invalid_argument(who + ": accuracy must be 'fast', 'balanced' or 'exact', got '" + acc + "'");
+	if (std::isnan(tol) || tol == 0 || tol >= 1) throw std::invalid_argument(who + ": tolerance must be in (0, 1), or negative for the preset's");
+	if (maxIt == 0) throw std::invalid_argument(who + ": maxIterations must be > 0, or negative for the preset's");
+	Options o = Options::preset(a);
+	if (tol > 0) o.tolerance = tol;
+	if (maxIt > 0) o.maxIterations = maxIt;
+	return o;
+}
+
+void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&) { opt = makeOptions(accuracy, tolerance, maxIterations, getClassName()); }
+
+void EllipsoidIGeomFunctor::resetCounters()
+{
+	nSolves.reset();
+	nIterations.reset();
+	nNotConverged.reset();
+	nDegenerate.reset();
+}
+
+kernel::Ellipsoid<Real> EllipsoidIGeomFunctor::kernelEllipsoid(const Shape* shape, const State& st, const Vector3r& shift)
+{
+	return kernel::Ellipsoid<Real> { st.pos + shift, st.ori.toRotationMatrix(), static_cast<const Ellipsoid*>(shape)->semiAxes };
+}
+
+const Vector3r* EllipsoidIGeomFunctor::warmNormal(const shared_ptr<Interaction>& c) { return c->isReal() ? &c->geom->cast<ScGeom>().normal : nullptr; }
+
+bool EllipsoidIGeomFunctor::fill(
+        const Result&                  r,
+        Real                           radius1,
+        Real                           radius2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c) const
+{
+	nSolves += 1;
+	nIterations += r.iterations;
+	if (r.status == kernel::ContactStatus::IterationCap) nNotConverged += 1;
+	else if (r.status == kernel::ContactStatus::Degenerate)
+		nDegenerate += 1;
+	// invalid input (NaN state): never write it into the interaction
+	if (!std::isfinite(r.distance) || !r.normal_W.allFinite()) return false;
+	if (!c->isReal() && !force && r.distance > 0) return false;
+	const bool isNew = !c->geom;
+	if (isNew) c->geom = shared_ptr<ScGeom>(new ScGeom());
+	ScGeom& g          = c->geom->cast<ScGeom>();
+	g.contactPoint     = r.point_W;
+	g.penetrationDepth = -r.distance;
+	g.radius1          = radius1;
+	g.radius2          = radius2;
+	g.precompute(state1, state2, scene, c, r.normal_W, isNew, shift2, /*avoidGranularRatcheting*/ false);
+	return true;
+}
+
+// Reversed argument order: swap the interaction so that body 1 is the first type, as
+// YADE's own Ig2 functors for two different shapes do.
+#define ELLIPACK_IG2_GO_REVERSE(Klass)                                                                                                                 \
+	bool Klass::goReverse(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2,                     \
+	                      const Vector3r& shift2, const bool& force, const shared_ptr<Interaction>& c)                                              \
+	{                                                                                                                                              \
+		c->swapOrder();                                                                                                                        \
+		return go(cm2, cm1, state2, state1, -shift2, force, c);                                                                                \
+	}
+
+// support distance of an ellipsoid (centre c) along the outward direction m at surface point p
+static inline Real supportRadius(const Vector3r& p, const Vector3r& c, const Vector3r& m) { return std::abs((p - c).dot(m)); }
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const auto e1 = kernelEllipsoid(cm1.get(), state1, Vector3r::Zero());
+	const auto e2 = kernelEllipsoid(cm2.get(), state2, shift2);
+	// bounding spheres apart: no contact (cheap rejection of the collider's candidates)
+	if (!c->isReal() && !force && (e2.c_W - e1.c_W).norm() > e1.s.maxCoeff() + e2.s.maxCoeff()) return false;
+	const Result r = kernel::contactEllipsoidEllipsoid(e1, e2, opt, warmNormal(c));
+	return fill(r, supportRadius(r.p1_W, e1.c_W, r.normal_W), supportRadius(r.p2_W, e2.c_W, r.normal_W), state1, state2, shift2, force, c);
+}
+
+ELLIPACK_IG2_GO_REVERSE(Ig2_Ellipsoid_Ellipsoid_ScGeom)
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Sphere_Ellipsoid_ScGeom::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const Real radius = static_cast<const Sphere*>(cm1.get())->radius;
+	const auto e      = kernelEllipsoid(cm2.get(), state2, shift2);
+	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > radius + e.s.maxCoeff()) return false;
+	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, e, opt, warmNormal(c));
+	return fill(r, radius, supportRadius(r.p2_W, e.c_W, r.normal_W), state1, state2, shift2, force, c);
+}
+
+ELLIPACK_IG2_GO_REVERSE(Ig2_Sphere_Ellipsoid_ScGeom)
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Wall_Ellipsoid_ScGeom::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const Wall* wall = static_cast<const Wall*>(cm1.get());
+	const auto  e    = kernelEllipsoid(cm2.get(), state2, shift2);
+	const int   ax   = wall->axis;
+	const Real  dist = e.c_W[ax] - state1.pos[ax];
+	Vector3r    n    = Vector3r::Zero();
+	n[ax]            = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
+	const Result r   = kernel::contactPlaneEllipsoid(state1.pos, n, e);
+	const Real   h   = supportRadius(r.p2_W, e.c_W, n);
+	return fill(r, h, h, state1, state2, shift2, force, c);
+}
+
+ELLIPACK_IG2_GO_REVERSE(Ig2_Wall_Ellipsoid_ScGeom)
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Box_Ellipsoid_ScGeom::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const Box* box = static_cast<const Box*>(cm1.get());
+	const auto e   = kernelEllipsoid(cm2.get(), state2, shift2);
+	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > box->extents.norm() + e.s.maxCoeff()) return false;
+	const Result r = kernel::contactBoxEllipsoid(state1.pos, state1.ori.toRotationMatrix(), box->extents, e, opt, warmNormal(c));
+	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
+	return fill(r, h, h, state1, state2, shift2, force, c);
+}
+
+ELLIPACK_IG2_GO_REVERSE(Ig2_Box_Ellipsoid_ScGeom)
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Facet_Ellipsoid_ScGeom::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const Facet*    facet = static_cast<const Facet*>(cm1.get());
+	const auto      e     = kernelEllipsoid(cm2.get(), state2, shift2);
+	const Matrix3r  R     = state1.ori.toRotationMatrix();
+	const Vector3r  v0    = state1.pos + R * facet->vertices[0];
+	const Vector3r  v1    = state1.pos + R * facet->vertices[1];
+	const Vector3r  v2    = state1.pos + R * facet->vertices[2];
+	if (!c->isReal() && !force) {
+		// facet's circumscribing sphere about its centroid vs the ellipsoid's bounding sphere
+		const Vector3r g = (v0 + v1 + v2) / 3.;
+		const Real     rf = std::sqrt(std::max({ (v0 - g).squaredNorm(), (v1 - g).squaredNorm(), (v2 - g).squaredNorm() }));
+		if ((e.c_W - g).norm() > rf + e.s.maxCoeff()) return false;
+	}
+	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, e, opt, warmNormal(c));
+	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
+	return fill(r, h, h, state1, state2, shift2, force, c);
+}
+
+ELLIPACK_IG2_GO_REVERSE(Ig2_Facet_Ellipsoid_ScGeom)
+
+} // namespace yade

@@ -1,0 +1,138 @@
+// ellipack: interaction-geometry functors of ellipsoids with ellipsoids, walls, boxes,
+// facets and spheres. Thin adapters: unpack the States, call the contact kernel
+// (pkg/ellipsoid/kernel/), fill a ScGeom, call ScGeom::precompute.
+#pragma once
+
+#include "pkg/ellipsoid/Ellipsoid.hpp"
+#include "pkg/ellipsoid/kernel/Contact.hpp"
+
+#include <lib/base/openmp-accu.hpp>
+#include <pkg/common/Box.hpp>
+#include <pkg/common/Facet.hpp>
+#include <pkg/common/Sphere.hpp>
+#include <pkg/common/Wall.hpp>
+#include <pkg/dem/ScGeom.hpp>
+
+namespace yade {
+
+/*! Options, counters and the shared ScGeom filling of ellipack's Ig2 functors.
+ *
+ * Conventions of the ScGeom produced (all functors):
+ *  - normal: unit, from body 1 to body 2, the common normal of the minimum-distance
+ *    solution; penetrationDepth = -(signed distance), positive when overlapping;
+ *  - contactPoint: midpoint of the two surface points (deepest points when overlapping);
+ *  - radius1, radius2: support distance of each ellipsoid along the normal,
+ *    h_i = |(p_i - c_i)·n| (the radius for a sphere); a wall, box or facet gets the
+ *    ellipsoid's value, as YADE's Ig2_*_Sphere give it the sphere radius. FrictPhys
+ *    takes kn from these at contact creation (kn = 2 E1 h1 E2 h2 / (E1 h1 + E2 h2)), so
+ *    a needle touched on its tip is stiffer than touched on its side, by a/b;
+ *  - shear increment and relative velocity from the true branch vectors
+ *    (precompute with avoidGranularRatcheting = false); use
+ *    Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False).
+ */
+class EllipsoidIGeomFunctor : public IGeomFunctor {
+public:
+	using Options = ellipack::kernel::ContactOptions<Real>;
+	using Result  = ellipack::kernel::ContactResult<Real>;
+	Options opt; // derived from accuracy/tolerance/maxIterations in postLoad (read-only in go())
+
+	// Real accumulators (YADE provides their zero): exact counts up to 2^53
+	mutable OpenMPAccumulator<Real> nSolves, nIterations, nNotConverged, nDegenerate;
+
+	void postLoad(EllipsoidIGeomFunctor&);
+	//! options of a preset ('fast', 'balanced', 'exact'), overridden by tolerance/maxIterations when > 0;
+	//! throws std::invalid_argument naming the bad value
+	static Options makeOptions(const string& accuracy, Real tolerance, int maxIterations, const string& who);
+	void resetCounters();
+	long getSolves() const { return (long)nSolves.get(); }
+	long getIterations() const { return (long)nIterations.get(); }
+	long getNotConverged() const { return (long)nNotConverged.get(); }
+	long getDegenerate() const { return (long)nDegenerate.get(); }
+
+protected:
+	static ellipack::kernel::Ellipsoid<Real> kernelEllipsoid(const Shape* shape, const State& st, const Vector3r& shift);
+	// Common tail of every go(): count, decide whether an interaction exists, fill the ScGeom.
+	bool fill(const Result& r, Real radius1, Real radius2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
+	          const shared_ptr<Interaction>& c) const;
+	// previous normal of a real interaction (from body 1 to body 2), for the warm start
+	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c);
+
+public:
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(EllipsoidIGeomFunctor,IGeomFunctor,"Common base of ellipack's ellipsoid :yref:`IGeomFunctor` classes: the accuracy setting of the minimum-distance contact solver and its outcome counters. The warm start of each solve is the interaction's previous :yref:`normal<ScGeom.normal>`.",
+		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset: ``'fast'`` (one warm-started Newton step per contact and step), ``'balanced'`` (converged to 1e-9 of the smaller semi-axis, ≤ 12 steps), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md."))
+		((Real,tolerance,-1,Attr::triggerPostLoad,"Convergence tolerance relative to the smaller semi-axis [-]; negative: the preset's."))
+		((int,maxIterations,-1,Attr::triggerPostLoad,"Newton steps allowed per solve; negative: the preset's.")),
+		/*ctor*/ postLoad(*this);,
+		/*py*/ .add_property("nSolves",&EllipsoidIGeomFunctor::getSolves,"Contact solves since the last :yref:`resetCounters<EllipsoidIGeomFunctor.resetCounters>`.")
+		.add_property("nIterations",&EllipsoidIGeomFunctor::getIterations,"Total Newton iterations of those solves.")
+		.add_property("nNotConverged",&EllipsoidIGeomFunctor::getNotConverged,"Solves that stopped at the iteration cap (values bounded: distance is a lower bound).")
+		.add_property("nDegenerate",&EllipsoidIGeomFunctor::getDegenerate,"Solves with coincident centres or invalid input.")
+		.def("resetCounters",&EllipsoidIGeomFunctor::resetCounters,"Set all counters to zero.")
+	);
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(EllipsoidIGeomFunctor);
+
+#define ELLIPACK_IG2_GO_DECL                                                                                                                           \
+	bool go(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2,                \
+	        const bool& force, const shared_ptr<Interaction>& c) override;                                                                             \
+	bool goReverse(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2,         \
+	               const bool& force, const shared_ptr<Interaction>& c) override;
+
+class Ig2_Ellipsoid_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+public:
+	ELLIPACK_IG2_GO_DECL
+	// clang-format off
+	YADE_CLASS_BASE_DOC(Ig2_Ellipsoid_Ellipsoid_ScGeom,EllipsoidIGeomFunctor,"Ellipsoid–ellipsoid :yref:`ScGeom` by the minimum-distance (common-normal) algorithm (see :yref:`EllipsoidIGeomFunctor` for conventions).");
+	// clang-format on
+	FUNCTOR2D(Ellipsoid, Ellipsoid);
+	DEFINE_FUNCTOR_ORDER_2D(Ellipsoid, Ellipsoid);
+};
+REGISTER_SERIALIZABLE(Ig2_Ellipsoid_Ellipsoid_ScGeom);
+
+class Ig2_Sphere_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+public:
+	ELLIPACK_IG2_GO_DECL
+	// clang-format off
+	YADE_CLASS_BASE_DOC(Ig2_Sphere_Ellipsoid_ScGeom,EllipsoidIGeomFunctor,"Sphere–ellipsoid :yref:`ScGeom` (the ellipsoid–ellipsoid solver with equal axes for the sphere; radius1 is the sphere radius).");
+	// clang-format on
+	FUNCTOR2D(Sphere, Ellipsoid);
+	DEFINE_FUNCTOR_ORDER_2D(Sphere, Ellipsoid);
+};
+REGISTER_SERIALIZABLE(Ig2_Sphere_Ellipsoid_ScGeom);
+
+class Ig2_Wall_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+public:
+	ELLIPACK_IG2_GO_DECL
+	// clang-format off
+	YADE_CLASS_BASE_DOC(Ig2_Wall_Ellipsoid_ScGeom,EllipsoidIGeomFunctor,"Wall–ellipsoid :yref:`ScGeom`, closed form: the ellipsoid's support point along the wall normal. The wall's :yref:`sense<Wall.sense>` is honoured as in :yref:`Ig2_Wall_Sphere_ScGeom` (sense 0: the side of the ellipsoid centre).");
+	// clang-format on
+	FUNCTOR2D(Wall, Ellipsoid);
+	DEFINE_FUNCTOR_ORDER_2D(Wall, Ellipsoid);
+};
+REGISTER_SERIALIZABLE(Ig2_Wall_Ellipsoid_ScGeom);
+
+class Ig2_Box_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+public:
+	ELLIPACK_IG2_GO_DECL
+	// clang-format off
+	YADE_CLASS_BASE_DOC(Ig2_Box_Ellipsoid_ScGeom,EllipsoidIGeomFunctor,"Box–ellipsoid :yref:`ScGeom`: ellipsoid outside a solid (possibly rotated) box, touching a face, an edge or a corner; an ellipsoid whose centre is inside is pushed out through the face of least push-out, as :yref:`Ig2_Box_Sphere_ScGeom` does. Containers are made of such boxes (e.g. ``yade.utils.aabbWalls``).");
+	// clang-format on
+	FUNCTOR2D(Box, Ellipsoid);
+	DEFINE_FUNCTOR_ORDER_2D(Box, Ellipsoid);
+};
+REGISTER_SERIALIZABLE(Ig2_Box_Ellipsoid_ScGeom);
+
+class Ig2_Facet_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+public:
+	ELLIPACK_IG2_GO_DECL
+	// clang-format off
+	YADE_CLASS_BASE_DOC(Ig2_Facet_Ellipsoid_ScGeom,EllipsoidIGeomFunctor,"Facet–ellipsoid :yref:`ScGeom`: the two-sided triangle's face, edge and vertex regions (so meshes such as ``yade.geom.facetCylinder`` work as containers).");
+	// clang-format on
+	FUNCTOR2D(Facet, Ellipsoid);
+	DEFINE_FUNCTOR_ORDER_2D(Facet, Ellipsoid);
+};
+REGISTER_SERIALIZABLE(Ig2_Facet_Ellipsoid_ScGeom);
+
+} // namespace yade

@@ -1,0 +1,165 @@
+"""Engine lists and time steps for scenes with ellipsoids.
+
+``engines()`` returns what a scene needs and nothing more: bound and geometry
+functors only for the shapes present, the collider's ``verletDist`` set for
+ellipsoids (YADE's automatic value looks at spheres only), the contact law told
+that bodies are not spherical, and YADE's aspherical rotation integration.
+"""
+import math
+
+from yade import wrapper as _w
+
+from . import _ellipack
+
+#: contact laws an engine list can be built with: (Ip2 class, Law2 class, law options for ellipsoids)
+LAWS = {
+    # linear normal spring + Coulomb friction; torques from the contact point
+    'frict': ('Ip2_FrictMat_FrictMat_FrictPhys', 'Law2_ScGeom_FrictPhys_CundallStrack', {'sphericalBodies': False}),
+    # visco-elastic: YADE's law computes torques from the contact point for any shape
+    'viscoelastic': ('Ip2_ViscElMat_ViscElMat_ViscElPhys', 'Law2_ScGeom_ViscElPhys_Basic', {}),
+    # Hertz-Mindlin: torques from the contact point (non-periodic scenes only); its
+    # Hertz radius is radius1*radius2/(radius1+radius2), for ellipsoids the support
+    # distances, not curvature radii (see doc/contacts.md)
+    'hertz': ('Ip2_FrictMat_FrictMat_MindlinPhys', 'Law2_ScGeom_MindlinPhys_Mindlin', {}),
+}
+
+_BOUND = {'Ellipsoid': 'Bo1_Ellipsoid_Aabb', 'Sphere': 'Bo1_Sphere_Aabb', 'Facet': 'Bo1_Facet_Aabb',
+          'Box': 'Bo1_Box_Aabb', 'Wall': 'Bo1_Wall_Aabb'}
+# (shape of body 1, shape of body 2) -> Ig2 functor
+_GEOM = {('Ellipsoid', 'Ellipsoid'): 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
+         ('Sphere', 'Ellipsoid'): 'Ig2_Sphere_Ellipsoid_ScGeom',
+         ('Wall', 'Ellipsoid'): 'Ig2_Wall_Ellipsoid_ScGeom',
+         ('Box', 'Ellipsoid'): 'Ig2_Box_Ellipsoid_ScGeom',
+         ('Facet', 'Ellipsoid'): 'Ig2_Facet_Ellipsoid_ScGeom',
+         ('Sphere', 'Sphere'): 'Ig2_Sphere_Sphere_ScGeom',
+         ('Wall', 'Sphere'): 'Ig2_Wall_Sphere_ScGeom',
+         ('Box', 'Sphere'): 'Ig2_Box_Sphere_ScGeom',
+         ('Facet', 'Sphere'): 'Ig2_Facet_Sphere_ScGeom'}
+_DYNAMIC_SHAPES = ('Ellipsoid', 'Sphere')
+
+
+def sceneShapes(O=None):
+    """Set of shape class names of the bodies in the scene."""
+    O = O or _w.Omega()
+    return {b.shape.__class__.__name__ for b in O.bodies if b is not None and b.shape is not None}
+
+
+def _grain_sizes(O):
+    """Smallest semi-axis / radius and smallest equivalent radius over the grains."""
+    smin, req = math.inf, math.inf
+    for b in O.bodies:
+        if b is None:
+            continue
+        name = b.shape.__class__.__name__
+        if name == 'Ellipsoid':
+            s = b.shape.semiAxes
+            smin = min(smin, min(s))
+            req = min(req, (s[0] * s[1] * s[2]) ** (1. / 3))
+        elif name == 'Sphere':
+            smin = min(smin, b.shape.radius)
+            req = min(req, b.shape.radius)
+    return smin, req
+
+
+def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
+            verletDist=None, extra=(), label=True):
+    """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
+
+    :param shapes: shape class names present (default: those of ``O.bodies``)
+    :param law: ``'frict'`` (FrictPhys + CundallStrack), ``'viscoelastic'`` or ``'hertz'``
+    :param accuracy: contact-solver preset of the ellipsoid functors (``'fast'``,
+        ``'balanced'``, ``'exact'``; cost and error in doc/kernel.md)
+    :param verletDist: collider sweep distance [m]; default 0.25 × the smallest
+        equivalent radius (abc)^(1/3) of the grains
+    :param extra: engines inserted before NewtonIntegrator (e.g. a VibrationEngine)
+    :return: [ForceResetter, InsertionSortCollider, InteractionLoop, *extra, NewtonIntegrator]
+    """
+    O = O or _w.Omega()
+    if law not in LAWS:
+        raise ValueError('law must be one of %s, got %r' % (sorted(LAWS), law))
+    if accuracy not in ('fast', 'balanced', 'exact'):
+        raise ValueError("accuracy must be 'fast', 'balanced' or 'exact', got %r" % (accuracy,))
+    shapes = set(sceneShapes(O) if shapes is None else shapes)
+    unknown = shapes - set(_BOUND)
+    if unknown:
+        raise ValueError('ellipack.engines knows no functors for shapes %s (supported: %s)'
+                         % (sorted(unknown), sorted(_BOUND)))
+    if not shapes & set(_DYNAMIC_SHAPES):
+        raise ValueError('the scene has no ellipsoids or spheres (shapes: %s)' % sorted(shapes))
+    bounds = [getattr(_w, _BOUND[s])() for s in sorted(shapes)]
+    geoms = []
+    for (s1, s2), name in sorted(_GEOM.items(), key=lambda kv: kv[1]):
+        if s1 in shapes and s2 in shapes:
+            f = getattr(_w, name)()
+            if hasattr(f, 'accuracy'):
+                f.accuracy = accuracy
+            geoms.append(f)
+    ip2, law2, opts = LAWS[law]
+    lawFunctor = getattr(_w, law2)()
+    if 'Ellipsoid' in shapes:
+        for k, v in opts.items():
+            setattr(lawFunctor, k, v)
+    if verletDist is None:
+        _, req = _grain_sizes(O)
+        verletDist = 0.25 * req if math.isfinite(req) else -0.5
+    if not (isinstance(verletDist, (int, float)) and math.isfinite(verletDist)):
+        raise ValueError('verletDist must be a finite number [m], got %r' % (verletDist,))
+    if 'Ellipsoid' in shapes and verletDist <= 0:
+        raise ValueError('verletDist must be > 0 for ellipsoids (YADE disables the Verlet sweep '
+                         'when it finds no spheres), got %r' % (verletDist,))
+    newton = _w.NewtonIntegrator(gravity=gravity, damping=damping, exactAsphericalRot=True)
+    collider = _w.InsertionSortCollider(bounds, verletDist=verletDist)
+    loop = _w.InteractionLoop(geoms, [getattr(_w, ip2)()], [lawFunctor])
+    if label:
+        collider.label, loop.label, newton.label = 'collider', 'interactionLoop', 'newton'
+    return [_w.ForceResetter(), collider, loop] + list(extra) + [newton]
+
+
+def _bodyCriticalTimeStep(b):
+    """P-wave-like critical time step of one body [s]; None for bodies without one."""
+    mat = b.mat
+    young = getattr(mat, 'young', None)
+    if not young or not (young > 0) or not (mat.density > 0):
+        return None
+    c = math.sqrt(young / mat.density)
+    name = b.shape.__class__.__name__
+    if name == 'Sphere':
+        return b.shape.radius / c               # = yade.utils.PWaveTimeStep for spheres
+    if name != 'Ellipsoid':
+        return None
+    s = sorted(b.shape.semiAxes)
+    volume, inertia = _ellipack.massProperties(b.shape.semiAxes, mat.density)
+    m, Imin = volume * mat.density, min(inertia)
+    # the stiffest contact (kn ~ E*h, h <= s_max) on the softest mode: translation plus the
+    # rotation an eccentric contact drives, |branch x normal| <= s_max - s_min
+    ecc = m * (s[2] - s[0]) ** 2 / Imin
+    return math.sqrt(volume / (s[2] * 4. / 3. * math.pi * (1. + ecc))) / c
+
+
+def criticalTimeStep(O=None):
+    """Critical time step of a scene with ellipsoids and spheres [s], in the sense of
+    ``yade.utils.PWaveTimeStep`` (which sees spheres only): the minimum over bodies of
+    L/sqrt(E/ρ), with L the radius for a sphere and, for an ellipsoid of semi-axes
+    s1 ≤ s2 ≤ s3, mass m and smallest principal inertia I,
+    L = sqrt(V / (4/3 π s3 (1 + m (s3 − s1)²/I))): equal to the radius in the sphere
+    limit, and accounting for the stiffer tip contacts and for the rotation that
+    eccentric contacts drive. Use a fraction of it (e.g. 0.3) as ``O.dt``."""
+    O = O or _w.Omega()
+    dts = [dt for dt in (_bodyCriticalTimeStep(b) for b in O.bodies if b is not None) if dt is not None]
+    if not dts:
+        raise ValueError('criticalTimeStep: no sphere or ellipsoid with an elastic material (young, density > 0)')
+    return min(dts)
+
+
+def checkTimeStep(O=None, safety=1.0):
+    """Raise ValueError if ``O.dt`` is not finite and positive or exceeds
+    ``safety`` × criticalTimeStep(O)."""
+    O = O or _w.Omega()
+    dt = O.dt
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError('O.dt must be finite and > 0 [s], got %r' % (dt,))
+    crit = criticalTimeStep(O)
+    if dt > safety * crit:
+        raise ValueError('O.dt = %g s exceeds %g × the critical time step %g s of this scene'
+                         % (dt, safety, crit))
+    return crit
