@@ -36,7 +36,7 @@ def test_classes_registered_in_yade():
         assert hasattr(yade.wrapper, name)
     assert 'Ellipsoid' in system.childClasses('Shape')
     assert 'Bo1_Ellipsoid_Aabb' in system.childClasses('BoundFunctor')
-    assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb'}
+    assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'VibrationEngine'}
 
 
 def test_import_in_fresh_process_twice_and_star():
