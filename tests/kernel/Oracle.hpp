@@ -21,6 +21,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace oracle {
@@ -186,10 +187,14 @@ template <class R> struct Solver {
 				dv *= R(0.2) / len;
 			}
 			const R g0 = G(n);
-			bool    ok = false;
+			const R f0 = sqrt(f1 * f1 + f2 * f2);
+			// G is flat at the maximum: within its rounding noise accept by the residual instead
+			const R noise = R(64) * std::numeric_limits<R>::epsilon() * (norm(d) + e1.h(n) + e2.h(n));
+			bool    ok    = false;
 			for (int k = 0; k < 60; ++k, du *= R(0.5), dv *= R(0.5)) {
 				const V3<R> mm = unit(n + du * t1 + dv * t2);
-				if (G(mm) >= g0) {
+				const R     gm = G(mm);
+				if (gm > g0 || (gm >= g0 - noise && norm(tangentResidual(mm)) < f0)) {
 					n  = mm;
 					ok = true;
 					break;

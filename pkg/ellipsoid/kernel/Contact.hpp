@@ -37,8 +37,10 @@
 // negative-curvature direction and continues.  Cold start: best of several
 // seeds (centre line d, the exact normal of the co-axial case (N1+N2)⁻²d with
 // N = R S Rᵀ, the normals M1⁻¹d and M2⁻¹d, and, when overlapping, the six
-// principal axes); with overlap, `restarts` further Newton runs from the next
-// seeds keep the best maximum.  Warm start: the given normal (or d if better).
+// principal axes); with overlap deeper than restartDepthRatio·(ρmin1+ρmin2),
+// `restarts` further Newton runs from the next seeds keep the best maximum.
+// Warm start: the given normal (the centre line instead if it is better and the
+// warm normal points away from it).
 //
 // GUARANTEE.  Only ascent steps are accepted and g(n) ≤ dist for every unit n,
 // so whatever the status, `distance` is a LOWER bound of the true signed
@@ -94,9 +96,11 @@ enum class ContactStatus {
 template <class T> struct ContactOptions {
 	/// Convergence: residual |P(p2−p1)| ≤ tolerance · Lref, Lref = smallest semi-axis, or the
 	/// Newton model's predicted increase of g ≤ tolerance² · Lref (flat / degenerate maxima) [-].
-	T tolerance = T(1e-9);
+	T tolerance = T(1e-6);
 	/// Newton steps allowed (a saddle escape counts as one).
 	int maxIterations = 20;
+	/// Newton steps allowed from a cold start (no warm normal) if larger than maxIterations.
+	int maxIterationsCold = 0;
 	/// Early exit: stop as soon as a lower bound of the distance exceeds this [m].
 	/// 0 = stop as soon as the pair is proven apart; +inf = always converge.
 	T separationMargin = T(0);
@@ -119,12 +123,13 @@ template <class T> struct ContactOptions {
 		ContactOptions o;
 		switch (a) {
 			case Accuracy::Fast:
-				o.tolerance     = T(1e-6);
-				o.maxIterations = 1;
-				o.restarts      = 0;
+				o.tolerance         = T(1e-4);
+				o.maxIterations     = 1;
+				o.maxIterationsCold = 6;
+				o.restarts          = 0;
 				break;
 			case Accuracy::Balanced:
-				o.tolerance     = T(1e-9);
+				o.tolerance     = T(1e-6);
 				o.maxIterations = 20;
 				o.restarts      = 2;
 				break;
@@ -179,15 +184,17 @@ namespace detail {
 				it.s1.x.setZero();
 			} else
 				it.s1 = evalSupport(M1, n);
-			it.g    = n.dot(d) - it.s1.h - it.s2.h;
-			it.grad = d - it.s1.x - it.s2.x;
+			it.g = dot3(n, d) - it.s1.h - it.s2.h;
+			for (int i = 0; i < 3; ++i) it.grad[i] = d[i] - it.s1.x[i] - it.s2.x[i];
 		}
-		Mat3<T> hessian(const Iterate<T>& it) const
+		// A of eq. (3) without the g I term: tangent projection of ∇²h1 + ∇²h2.
+		void tangentHessian(const Iterate<T>& it, const Vec3<T>& t1, const Vec3<T>& t2, T& a11, T& a12, T& a22) const
 		{
-			Mat3<T> H = supportHessian(M2, it.s2);
-			if (!point1) H += supportHessian(M1, it.s1);
-			return H;
+			a11 = a12 = a22 = T(0);
+			addTangentHessian(M2, it.s2, t1, t2, a11, a12, a22);
+			if (!point1) addTangentHessian(M1, it.s1, t1, t2, a11, a12, a22);
 		}
+		T rhoMinSum = T(0); // ρmin1 + ρmin2 (smallest curvature radii, s_min²/s_max): A ⪰ (rhoMinSum + g) I
 	};
 
 	template <class T> inline T roundingSlack(T scale) { return T(16) * std::numeric_limits<T>::epsilon() * scale; }
@@ -217,18 +224,26 @@ namespace detail {
 				out.separated = true;
 				return out;
 			}
-			const Vec3<T> gt  = cur.grad - cur.n.dot(cur.grad) * cur.n;
-			const T       res = gt.norm();
-			Vec3<T>       t1, t2;
+			const T       gn = dot3(cur.n, cur.grad);
+			const Vec3<T> gt(cur.grad[0] - gn * cur.n[0], cur.grad[1] - gn * cur.n[1], cur.grad[2] - gn * cur.n[2]);
+			const T       res = sqrt(dot3(gt, gt));
+			// Converged with A provably positive definite (apart, or depth < ρmin1 + ρmin2): done.
+			if (res <= tolAbs && (cur.g >= T(0) || -cur.g < P.rhoMinSum)) {
+				out.converged = true;
+				return out;
+			}
+			if (out.iterations >= iterBudget && res > tolAbs) return out; // budget spent: skip the Hessian
+			Vec3<T> t1, t2;
 			tangentBasis(cur.n, t1, t2);
-			const Mat3<T> H   = P.hessian(cur);
-			const Vec3<T> Ht1 = H * t1, Ht2 = H * t2;
-			const T       a = t1.dot(Ht1) + cur.g, b = t1.dot(Ht2), c = t2.dot(Ht2) + cur.g;
+			T a, b, c;
+			P.tangentHessian(cur, t1, t2, a, b, c);
+			a += cur.g;
+			c += cur.g;
 			const T       m = T(0.5) * (a + c), r = sqrt(T(0.25) * (a - c) * (a - c) + b * b);
 			const T       lmin = m - r, lmax = m + r;
 			const T       floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
 			// Newton model's predicted increase of g, 1/2 b^T A^-1 b (A positive definite only)
-			const T r1 = t1.dot(gt), r2 = t2.dot(gt);
+			const T r1 = dot3(t1, gt), r2 = dot3(t2, gt);
 			const T detA = a * c - b * b;
 			const T gain = (lmin > T(0)) ? T(0.5) * (c * r1 * r1 - T(2) * b * r1 * r2 + a * r2 * r2) / detA : std::numeric_limits<T>::infinity();
 			if (res <= tolAbs || gain <= tolAbs * opt.tolerance) {
@@ -270,7 +285,10 @@ namespace detail {
 			T    step     = T(1);
 			bool accepted = false;
 			for (int k = 0; k < opt.maxBacktracks; ++k, step *= T(0.5)) {
-				P.eval((cur.n + step * (u[0] * t1 + u[1] * t2)).normalized(), trial);
+				const T u0 = step * u[0], u1 = step * u[1];
+				Vec3<T> m(cur.n[0] + u0 * t1[0] + u1 * t2[0], cur.n[1] + u0 * t1[1] + u1 * t2[1], cur.n[2] + u0 * t1[2] + u1 * t2[2]);
+				const T im = T(1) / sqrt(dot3(m, m));
+				P.eval(Vec3<T>(m[0] * im, m[1] * im, m[2] * im), trial);
 				if (trial.g >= cur.g - slack) {
 					accepted = true;
 					break;
@@ -284,7 +302,10 @@ namespace detail {
 
 	template <class T> inline bool validEllipsoid(const Ellipsoid<T>& e)
 	{
-		return e.c_W.allFinite() && e.R_WB.allFinite() && e.s.allFinite() && e.s.minCoeff() > T(0);
+		using std::isfinite;
+		// one sum: any NaN or Inf among the 15 numbers makes it non-finite
+		const T sum = e.c_W[0] + e.c_W[1] + e.c_W[2] + e.s[0] + e.s[1] + e.s[2] + e.R_WB.sum();
+		return isfinite(sum) && e.s[0] > T(0) && e.s[1] > T(0) && e.s[2] > T(0);
 	}
 
 	template <class T> inline Vec3<T> signConvention(const Vec3<T>& n)
@@ -357,6 +378,7 @@ ContactResult<T> contactEllipsoidEllipsoid(
 	const T Lref     = std::min(e1.s.minCoeff(), e2.s.minCoeff());
 	const T dn       = P.d.norm();
 	P.scale          = dn + R1 + R2;
+	P.rhoMinSum      = e1.s.minCoeff() * e1.s.minCoeff() / R1 + e2.s.minCoeff() * e2.s.minCoeff() / R2;
 	const bool coinc = !(dn > opt.coincidentCentreTolerance * Lref);
 
 	detail::Iterate<T>    cur;
@@ -371,7 +393,7 @@ ContactResult<T> contactEllipsoidEllipsoid(
 		if (warmNormal_W && warmNormal_W->allFinite() && warmNormal_W->norm() > T(0)) {
 			cold = false;
 			P.eval(warmNormal_W->normalized(), cur);
-			if (!coinc) {
+			if (!coinc && warmNormal_W->dot(P.d) <= T(0)) { // implausible warm normal: try the centre line
 				detail::Iterate<T> alt;
 				P.eval(P.d / dn, alt);
 				if (alt.g > cur.g) cur = alt;
@@ -395,9 +417,9 @@ ContactResult<T> contactEllipsoidEllipsoid(
 				}
 			}
 		}
-		mo = detail::maximise(P, cur, opt, Lref, opt.maxIterations);
-		const T rhoMin = e1.s.minCoeff() * e1.s.minCoeff() / R1 + e2.s.minCoeff() * e2.s.minCoeff() / R2;
-		if (cold && !mo.separated && -cur.g > opt.restartDepthRatio * rhoMin && opt.restarts > 0) {
+		const int budget = cold ? std::max(opt.maxIterations, opt.maxIterationsCold) : opt.maxIterations;
+		mo               = detail::maximise(P, cur, opt, Lref, budget);
+		if (cold && !mo.separated && -cur.g > opt.restartDepthRatio * P.rhoMinSum && opt.restarts > 0) {
 			// Non-convex case: further runs from the best remaining distinct seeds.
 			std::array<Vec3<T>, 12> used;
 			int                    nUsed = 0;
@@ -415,7 +437,7 @@ ContactResult<T> contactEllipsoidEllipsoid(
 				P.eval(S.n[bi], alt);
 				used[nUsed++] = S.n[bi];
 				S.g[bi]       = -std::numeric_limits<T>::infinity();
-				detail::MaximiseOut mo2 = detail::maximise(P, alt, opt, Lref, opt.maxIterations);
+				detail::MaximiseOut mo2 = detail::maximise(P, alt, opt, Lref, budget);
 				mo.iterations += mo2.iterations;
 				used[nUsed++] = alt.n;
 				if (alt.g > cur.g) {

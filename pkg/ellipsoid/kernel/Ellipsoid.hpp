@@ -52,11 +52,31 @@ template <class T> struct SupportData {
 /// World-frame shape matrix M_W = R S^2 R^T (symmetric positive definite).
 template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e)
 {
-	const Mat3<T> B = e.R_WB * e.s.asDiagonal(); // B B^T = M
-	Mat3<T>       M;
-	for (int i = 0; i < 3; ++i)
-		for (int j = i; j < 3; ++j) M(i, j) = M(j, i) = B.row(i).dot(B.row(j));
+	// written out: Eigen's generic 3×3 products are not inlined at -O2 and dominate a warm solve
+	const Mat3<T>& R  = e.R_WB;
+	const T        s0 = e.s[0] * e.s[0], s1 = e.s[1] * e.s[1], s2 = e.s[2] * e.s[2];
+	const T        a0 = R(0, 0) * s0, b0 = R(0, 1) * s1, c0 = R(0, 2) * s2;
+	const T        a1 = R(1, 0) * s0, b1 = R(1, 1) * s1, c1 = R(1, 2) * s2;
+	const T        a2 = R(2, 0) * s0, b2 = R(2, 1) * s1, c2 = R(2, 2) * s2;
+	const T        m00 = a0 * R(0, 0) + b0 * R(0, 1) + c0 * R(0, 2);
+	const T        m01 = a0 * R(1, 0) + b0 * R(1, 1) + c0 * R(1, 2);
+	const T        m02 = a0 * R(2, 0) + b0 * R(2, 1) + c0 * R(2, 2);
+	const T        m11 = a1 * R(1, 0) + b1 * R(1, 1) + c1 * R(1, 2);
+	const T        m12 = a1 * R(2, 0) + b1 * R(2, 1) + c1 * R(2, 2);
+	const T        m22 = a2 * R(2, 0) + b2 * R(2, 1) + c2 * R(2, 2);
+	Mat3<T>        M;
+	M << m00, m01, m02, m01, m11, m12, m02, m12, m22;
 	return M;
+}
+
+/// a·b written out (hot path; see shapeMatrix).
+template <class T> inline T dot3(const Vec3<T>& a, const Vec3<T>& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/// M v for a 3×3 matrix, written out (see shapeMatrix).
+template <class T> inline Vec3<T> mul3(const Mat3<T>& M, const Vec3<T>& v)
+{
+	return Vec3<T>(M(0, 0) * v[0] + M(0, 1) * v[1] + M(0, 2) * v[2], M(1, 0) * v[0] + M(1, 1) * v[1] + M(1, 2) * v[2],
+	               M(2, 0) * v[0] + M(2, 1) * v[1] + M(2, 2) * v[2]);
 }
 
 /// Square root of the shape matrix, N_W = R S R^T (used for cold-start seeds).
@@ -69,15 +89,28 @@ template <class T> inline Mat3<T> shapeMatrixSqrt(const Ellipsoid<T>& e)
 template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const Vec3<T>& n_W)
 {
 	using std::sqrt;
-	const Vec3<T> Mn = M_W * n_W;
-	const T       h  = sqrt(n_W.dot(Mn));
-	return SupportData<T> { h, Mn / h };
+	const Vec3<T> Mn = mul3(M_W, n_W);
+	const T       h  = sqrt(dot3(n_W, Mn));
+	const T       ih = T(1) / h;
+	return SupportData<T> { h, Vec3<T>(Mn[0] * ih, Mn[1] * ih, Mn[2] * ih) };
 }
 
 /// Hessian of h at the direction where `sd` was evaluated: (M - x x^T) / h.
 template <class T> inline Mat3<T> supportHessian(const Mat3<T>& M_W, const SupportData<T>& sd)
 {
-	return (M_W - sd.x * sd.x.transpose()) / sd.h;
+	return (M_W - sd.x * sd.x.transpose()) * (T(1) / sd.h);
+}
+
+/// Tangent-plane projection of the Hessian, tᵢᵀ ∇²h tⱼ for an orthonormal pair (t1, t2)
+/// orthogonal to the direction of `sd`; accumulated into (a11, a12, a22).
+template <class T>
+inline void addTangentHessian(const Mat3<T>& M_W, const SupportData<T>& sd, const Vec3<T>& t1, const Vec3<T>& t2, T& a11, T& a12, T& a22)
+{
+	const Vec3<T> Mt1 = mul3(M_W, t1), Mt2 = mul3(M_W, t2);
+	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = T(1) / sd.h;
+	a11 += (dot3(t1, Mt1) - x1 * x1) * ih;
+	a12 += (dot3(t1, Mt2) - x1 * x2) * ih;
+	a22 += (dot3(t2, Mt2) - x2 * x2) * ih;
 }
 
 /// Support function about the centre, h(n_W) = sqrt(n^T R S^2 R^T n).

@@ -1,0 +1,82 @@
+// ellipack — Google Benchmark of the contact kernel.
+//   ellipack_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
+// Pool: 1024 contacting pairs of PairSet.hpp (cycled, so branch predictors cannot
+// memorise one configuration); warm = normal of the configuration one step earlier.
+#include "PairSet.hpp"
+
+#include <benchmark/benchmark.h>
+
+using namespace ellipack::bench;
+
+namespace {
+
+struct Pool {
+	std::vector<StudyPair> P;
+	std::vector<Vec3d>     W;
+	Pool() : P(makePairs(1024)), W(warmNormals(P)) {}
+};
+const Pool& pool()
+{
+	static const Pool p; // built once, outside the timed loops
+	return p;
+}
+
+void BM_SphereSphere(benchmark::State& st)
+{
+	const auto& p = pool();
+	size_t      k = 0;
+	for (auto _ : st) {
+		const StudyPair& q  = p.P[k++ & 1023];
+		const Vec3d      d  = q.e2.c_W - q.e1.c_W;
+		const double     dn = d.norm();
+		const Vec3d      n  = d / dn;
+		const double     dist = dn - q.e1.s[0] - q.e2.s[0];
+		benchmark::DoNotOptimize(dist);
+		benchmark::DoNotOptimize(n);
+	}
+}
+BENCHMARK(BM_SphereSphere);
+
+void BM_Contact(benchmark::State& st)
+{
+	const auto& p   = pool();
+	const auto  acc = Accuracy(st.range(0));
+	const bool  warm = st.range(1) != 0;
+	auto        o   = ContactOptions<double>::preset(acc);
+	size_t      k   = 0;
+	long        it  = 0;
+	for (auto _ : st) {
+		const size_t i = k++ & 1023;
+		const auto   r = contactEllipsoidEllipsoid(p.P[i].e1, p.P[i].e2, o, warm ? &p.W[i] : nullptr);
+		it += r.iterations;
+		benchmark::DoNotOptimize(r);
+	}
+	st.counters["iter"] = benchmark::Counter(double(it), benchmark::Counter::kAvgIterations);
+}
+BENCHMARK(BM_Contact)->ArgNames({ "preset", "warm" })->ArgsProduct({ { 0, 1, 2 }, { 0, 1 } });
+
+void BM_OverlapPW(benchmark::State& st)
+{
+	const auto& p = pool();
+	size_t      k = 0;
+	for (auto _ : st) {
+		const size_t i = k++ & 1023;
+		benchmark::DoNotOptimize(overlapEllipsoidEllipsoid(p.P[i].e1, p.P[i].e2));
+	}
+}
+BENCHMARK(BM_OverlapPW);
+
+void BM_PlaneEllipsoid(benchmark::State& st)
+{
+	const auto& p = pool();
+	size_t      k = 0;
+	for (auto _ : st) {
+		const size_t i = k++ & 1023;
+		benchmark::DoNotOptimize(contactPlaneEllipsoid<double>(Vec3d::Zero(), Vec3d(0, 0, 1), p.P[i].e2));
+	}
+}
+BENCHMARK(BM_PlaneEllipsoid);
+
+} // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,32 @@
+// ellipack — fixed number of solves for a stable instruction count under callgrind.
+//   valgrind --tool=callgrind --collect-atstart=no --toggle-collect='runSolves*' \
+//            ./ellipack_callgrind <preset 0|1|2> <warm 0|1> <solves>
+// Instructions per solve = Ir of runSolves / solves (setup excluded by the toggle).
+#include "PairSet.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+
+using namespace ellipack::bench;
+
+extern "C" __attribute__((noinline)) double runSolves(const StudyPair* P, const Vec3d* W, int nPairs, long solves, int preset, int warm)
+{
+	const auto o   = ContactOptions<double>::preset(Accuracy(preset));
+	double     acc = 0;
+	for (long s = 0; s < solves; ++s) {
+		const int i = int(s % nPairs);
+		acc += contactEllipsoidEllipsoid(P[i].e1, P[i].e2, o, warm ? &W[i] : nullptr).distance;
+	}
+	return acc;
+}
+
+int main(int argc, char** argv)
+{
+	const int  preset = argc > 1 ? std::atoi(argv[1]) : 1;
+	const int  warm   = argc > 2 ? std::atoi(argv[2]) : 1;
+	const long solves = argc > 3 ? std::atol(argv[3]) : 10000;
+	const auto P      = makePairs(1024);
+	const auto W      = warmNormals(P);
+	std::printf("%.17g\n", runSolves(P.data(), W.data(), int(P.size()), solves, preset, warm));
+	return 0;
+}
