@@ -36,7 +36,10 @@ def test_classes_registered_in_yade():
         assert hasattr(yade.wrapper, name)
     assert 'Ellipsoid' in system.childClasses('Shape')
     assert 'Bo1_Ellipsoid_Aabb' in system.childClasses('BoundFunctor')
-    assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'VibrationEngine'}
+    assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'EllipsoidIGeomFunctor',
+                                     'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom',
+                                     'Ig2_Wall_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom',
+                                     'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine'}
 
 
 def test_import_in_fresh_process_twice_and_star():
