@@ -408,3 +408,19 @@ TEST(Contact, LongDoubleInstantiationAgrees)
 		EXPECT_NEAR(double(q.distance - t.distLD), 0.0, 1e-16);
 	}
 }
+
+// Regression (full fuzz, 1e6 pairs): Balanced stopped at a local maximum with g = -1.6 Lref on the
+// far side of the sphere of normals while the pair just touches (distance +4.65e-11);
+// fixed by the Perram–Wertheim certificate of deep overlaps.
+TEST(Contact, RegressionFalseDeepOverlapNeedleDisc)
+{
+	Ell e1{Vec3d(0x0p+0, 0x0p+0, 0x0p+0), (Mat3d() << 0x1.35088eee3ee7cp-2, -0x1.76868676c35ddp-2, 0x1.c2c74b45579a4p-1, 0x1.e3e7c675753a4p-1, -0x1.a522cf1014ep-8, -0x1.4e7a30538011ap-2, 0x1.00415f46a6d4p-3, 0x1.dc83a68387227p-1, 0x1.5ffd119e7f41ap-2).finished(), Vec3d(0x1p+0, 0x1p+0, 0x1.b13cf53e0537cp-5)};
+	Ell e2{Vec3d(0x1.05f810869300cp+0, -0x1.5a7ec8ab624ebp-4, -0x1.bcd8b96ffe312p+0), (Mat3d() << -0x1.5e139a92ecc26p-1, 0x1.f145f9d7c13dcp-5, -0x1.7452b30ad9c89p-1, -0x1.4d02118571716p-2, 0x1.bbc75b57a6938p-1, 0x1.8333097f9bc0cp-2, 0x1.4e77062b3f3d3p-1, 0x1.fae8014b96c66p-2, -0x1.2552d526d452ep-1).finished(), Vec3d(0x1.781f2487907ebp+0, 0x1.3850ceb1c54c3p-4, 0x1.3850ceb1c54c3p-4)};
+	const Truth t = oracleContact(e1, e2);
+	EXPECT_NEAR(t.dist, 4.6529725330948096e-11, 1e-15);
+	for (Accuracy a : { Accuracy::Balanced, Accuracy::Exact }) {
+		const auto r = contactEllipsoidEllipsoid(e1, e2, opts(a));
+		EXPECT_NEAR(r.distance, t.dist, 1e-13) << int(a);
+		EXPECT_FALSE(overlapEllipsoidEllipsoid(e1, e2));
+	}
+}

@@ -37,8 +37,11 @@
 // negative-curvature direction and continues.  Cold start: best of several
 // seeds (centre line d, the exact normal of the co-axial case (N1+N2)⁻²d with
 // N = R S Rᵀ, the normals M1⁻¹d and M2⁻¹d, and, when overlapping, the six
-// principal axes); with overlap deeper than restartDepthRatio·(ρmin1+ρmin2),
-// `restarts` further Newton runs from the next seeds keep the best maximum.
+// principal axes, the Perram–Wertheim normal C(λ)⁻¹d); with overlap deeper than
+// restartDepthRatio·(ρmin1+ρmin2), `restarts` further Newton runs from the next
+// seeds keep the best maximum, and the sign is certified by the exact
+// Perram–Wertheim test (certifyOverlap; a false overlap restarts from C(λ*)⁻¹d,
+// the normal at the point where the scaled ellipsoids touch).
 // Warm start: the given normal (the centre line instead if it is better and the
 // warm normal points away from it).
 //
@@ -107,7 +110,8 @@ template <class T> struct ContactOptions {
 	/// Extra Newton runs from further cold-start seeds when the pair overlaps deeply (non-convex case).
 	int restarts = 2;
 	/// Restarts only if the depth exceeds this · (ρmin1 + ρmin2), ρmin = s_min²/s_max the smallest
-	/// curvature radius of each body (below that the problem behaves as convex in practice) [-].
+	/// curvature radius of each body (for depths below ρmin1 + ρmin2, A of eq. (3) is positive
+	/// definite wherever g is at least the value found, so a better maximum is unlikely) [-].
 	T restartDepthRatio = T(0.5);
 	/// Largest tangent-plane step per iteration [rad].
 	T trustRadius = T(0.6);
@@ -117,6 +121,11 @@ template <class T> struct ContactOptions {
 	T minCurvatureRatio = T(1e-10);
 	/// |c2 − c1| ≤ this · Lref counts as coincident centres [-].
 	T coincidentCentreTolerance = T(1e-12);
+	/// Deep overlap (depth > restartDepthRatio·(ρmin1+ρmin2)): certify the sign with the exact
+	/// Perram–Wertheim test and, if the pair is in fact apart or touching, restart from the
+	/// Perram–Wertheim normal C(λ*)⁻¹d (Overlap.hpp).  A negative distance is then never
+	/// reported for a pair that does not overlap.
+	bool certifyOverlap = true;
 
 	static ContactOptions preset(Accuracy a)
 	{
@@ -127,6 +136,7 @@ template <class T> struct ContactOptions {
 				o.maxIterations     = 1;
 				o.maxIterationsCold = 6;
 				o.restarts          = 0;
+				o.certifyOverlap    = false;
 				break;
 			case Accuracy::Balanced:
 				o.tolerance     = T(1e-6);
@@ -315,10 +325,10 @@ namespace detail {
 		return n[k] < T(0) ? Vec3<T>(-n) : n;
 	}
 
-	// Cold-start seed directions (unit), at most 10.
+	// Cold-start seed directions (unit), at most 12.
 	template <class T> struct Seeds {
-		std::array<Vec3<T>, 10> n;
-		std::array<T, 10>       g;
+		std::array<Vec3<T>, 12> n;
+		std::array<T, 12>       g;
 		int                     count = 0;
 		void add(const Vec3<T>& v)
 		{
@@ -338,6 +348,13 @@ namespace detail {
 			const Mat3<T> K  = shapeMatrixSqrt(e1) + shapeMatrixSqrt(e2);
 			const Mat3<T> Ki = K.inverse();
 			S.add(Ki * (Ki * d));
+			// Perram–Wertheim normal C(λ)⁻¹d, C = (1−λ)M1 + λM2, at the sphere-exact λ = h1/(h1+h2)
+			{
+				const Vec3<T> u  = d.normalized();
+				const T       h1 = evalSupport(P.M1, u).h, h2 = evalSupport(P.M2, u).h, lam = h1 / (h1 + h2);
+				const Mat3<T> C  = (T(1) - lam) * P.M1 + lam * P.M2;
+				S.add(C.inverse() * d);
+			}
 			S.add(e1.R_WB * (e1.R_WB.transpose() * d).cwiseQuotient(e1.s.cwiseProduct(e1.s)));
 			S.add(e2.R_WB * (e2.R_WB.transpose() * d).cwiseQuotient(e2.s.cwiseProduct(e2.s)));
 		} else {
@@ -362,6 +379,10 @@ namespace detail {
 	}
 
 } // namespace detail
+
+template <class T> struct ContactFunctionResult;
+template <class T>
+ContactFunctionResult<T> perramWertheim(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, bool decideOnly = true, int maxIterations = 60);
 
 /// Signed distance / common normal of two ellipsoids (see the header comment).
 template <class T>
@@ -446,6 +467,22 @@ ContactResult<T> contactEllipsoidEllipsoid(
 					mo.separated = mo2.separated;
 				}
 				if (nUsed + 2 > 12) break;
+			}
+		}
+	}
+	if (opt.certifyOverlap && !mo.separated && !coinc && cur.g < T(0) && -cur.g > opt.restartDepthRatio * P.rhoMinSum) {
+		const ContactFunctionResult<T> pw = perramWertheim(e1, e2, false, 60);
+		if (!pw.overlap) { // the maximum found is a local one: restart from the Perram–Wertheim normal
+			const Mat3<T>      C = (T(1) - pw.lambda) * P.M1 + pw.lambda * P.M2;
+			detail::Iterate<T> alt;
+			P.eval((C.inverse() * P.d).normalized(), alt);
+			const int                 budget = std::max(opt.maxIterations, opt.maxIterationsCold);
+			const detail::MaximiseOut mo2    = detail::maximise(P, alt, opt, Lref, budget);
+			mo.iterations += mo2.iterations;
+			if (alt.g > cur.g) {
+				cur          = alt;
+				mo.converged = mo2.converged;
+				mo.separated = mo2.separated;
 			}
 		}
 	}

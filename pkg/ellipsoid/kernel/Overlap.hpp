@@ -26,8 +26,10 @@ template <class T> struct ContactFunctionResult {
 };
 
 /// Perram–Wertheim contact function maximisation with early decision.
-/// decideOnly = true stops as soon as the overlap question is settled.
-template <class T> ContactFunctionResult<T> perramWertheim(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, bool decideOnly = true, int maxIterations = 60)
+/// decideOnly = true stops as soon as the overlap question is settled (typical: 60 iterations cap).
+/// At the maximiser λ*, C(λ*)⁻¹d is the common normal of the two ellipsoids scaled by sqrt(F)
+/// about their centres (they touch there): an excellent seed for the distance solver.
+template <class T> ContactFunctionResult<T> perramWertheim(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, bool decideOnly, int maxIterations)
 {
 	using std::abs;
 	const Mat3<T> M1 = shapeMatrix(e1), M2 = shapeMatrix(e2), D = M2 - M1;
@@ -68,7 +70,7 @@ template <class T> bool overlapEllipsoidEllipsoid(const Ellipsoid<T>& e1, const 
 	const Vec3<T> d = e2.c_W - e1.c_W;
 	if (d.norm() >= boundingRadius(e1) + boundingRadius(e2)) return false;            // cheap reject
 	if (d.norm() < e1.s.minCoeff() + e2.s.minCoeff()) return true;                   // inscribed spheres overlap
-	return perramWertheim(e1, e2, true).overlap;
+	return perramWertheim(e1, e2, true, 60).overlap;
 }
 
 /// Pre-filter: bounding spheres (radius = largest semi-axis) closer than margin [m].
