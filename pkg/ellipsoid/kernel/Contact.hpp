@@ -115,6 +115,8 @@ template <class T> struct ContactOptions {
 	T restartDepthRatio = T(0.5);
 	/// Largest tangent-plane step per iteration [rad].
 	T trustRadius = T(0.6);
+	/// Reuse the curvature part of A (chord Newton) after a step smaller than this [rad]; 0: never.
+	T chordAngle = T(1e-2);
 	/// Halvings of the step in the line search before giving up.
 	int maxBacktracks = 30;
 	/// Levenberg floor: smallest eigenvalue of A kept ≥ this · max(|λmax(A)|, Lref) [-].
@@ -147,6 +149,7 @@ template <class T> struct ContactOptions {
 				o.tolerance     = T(1e-12);
 				o.maxIterations = 60;
 				o.restarts      = 4;
+				o.chordAngle    = T(0); // full Newton: quadratic convergence to rounding
 				break;
 		}
 		return o;
@@ -229,6 +232,9 @@ namespace detail {
 		const T     slack  = roundingSlack(P.scale);
 		int         escapes = 0;
 		Iterate<T>  trial;
+		Vec3<T>     t1, t2;
+		T           h11 = 0, h12 = 0, h22 = 0, lastStep = T(1);
+		bool        haveA = false;
 		for (;;) {
 			if (cur.g > opt.separationMargin) {
 				out.separated = true;
@@ -243,12 +249,13 @@ namespace detail {
 				return out;
 			}
 			if (out.iterations >= iterBudget && res > tolAbs) return out; // budget spent: skip the Hessian
-			Vec3<T> t1, t2;
-			tangentBasis(cur.n, t1, t2);
-			T a, b, c;
-			P.tangentHessian(cur, t1, t2, a, b, c);
-			a += cur.g;
-			c += cur.g;
+			// Chord step: after a small step the curvature part of A (and the basis) is reused.
+			if (!(haveA && lastStep < opt.chordAngle)) {
+				tangentBasis(cur.n, t1, t2);
+				P.tangentHessian(cur, t1, t2, h11, h12, h22);
+				haveA = true;
+			}
+			T a = h11 + cur.g, b = h12, c = h22 + cur.g;
 			const T       m = T(0.5) * (a + c), r = sqrt(T(0.25) * (a - c) * (a - c) + b * b);
 			const T       lmin = m - r, lmax = m + r;
 			const T       floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
@@ -275,6 +282,7 @@ namespace detail {
 						if (trial.g > cur.g + slack) {
 							cur     = trial;
 							escaped = true;
+							haveA   = false;
 						}
 					}
 				++out.iterations;
@@ -301,6 +309,7 @@ namespace detail {
 				P.eval(Vec3<T>(m[0] * im, m[1] * im, m[2] * im), trial);
 				if (trial.g >= cur.g - slack) {
 					accepted = true;
+					lastStep = step * u.norm();
 					break;
 				}
 			}
