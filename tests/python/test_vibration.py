@@ -11,7 +11,8 @@ from yade import utils
 from yade.minieigenHP import Vector3
 from yade.wrapper import (Bo1_Box_Aabb, Bo1_Sphere_Aabb, ForceResetter, FrictMat, HarmonicMotionEngine,
                           Ig2_Box_Sphere_ScGeom, InsertionSortCollider, InteractionLoop,
-                          Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator)
+                          Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator,
+                          PyRunner)
 
 LD = np.longdouble
 TWO_PI = 2 * LD('3.14159265358979323846264338327950288')
@@ -75,7 +76,8 @@ def test_displacement_velocity_and_gamma_match_closed_form(O, newton):
     T = cycles / f
     worst_pos = worst_vel = 0.0
     while O.time < T + 3 * O.dt:
-        O.run(96, True)
+        for _ in range(96):                   # O.step: O.run(n, True) polls every 40 ms
+            O.step()
         t_prev = O.time
         O.step()
         t = O.time
@@ -220,7 +222,8 @@ def test_completed_cycles_phase_and_explicit_start(O):
     O.run(100, True)
     assert not e.active and e.completedCycles == 0 and e.phase == 0 and b.state.pos == rest
     while O.time < t0 + 5 / f - 40 * O.dt:
-        O.run(37, True)
+        for _ in range(37):
+            O.step()
         c = (O.time - t0) * f
         if abs(c - round(c)) < 1e-9:
             continue                                  # on a cycle boundary: either count is right
@@ -324,16 +327,28 @@ def test_bad_attribute_raises_and_leaves_engine_unchanged(attr, value):
     assert tuple(e.axis) == (0, 0, 1)                # normalized
 
 
-def test_time_step_too_large_stops_the_simulation(O):
+def test_time_step_too_large_raises(O):
     e = VibrationEngine(amplitude=1e-3, frequency=1000.0)
     floor_scene(O, e)
     O.dt = 2e-4                                    # 5 steps per period
     with pytest.raises(RuntimeError, match='time step too large'):
-        O.run(10, True)
+        O.step()
     assert O.iter == 0
     O.dt = 1e-5                                    # fixed: runs
     O.run(10, True)
     assert O.iter == 10
+
+
+def test_error_while_running_stops_the_simulation_and_reraises(O):
+    # Not at the first step: YADE's O.wait() returns without re-raising when the worker
+    # thread has already stopped before wait() looks (an error in the very first step).
+    e = VibrationEngine(amplitude=1e-3, frequency=1000.0)
+    floor_scene(O, e)
+    O.engines = O.engines[:3] + [PyRunner(iterPeriod=1, command='if O.iter == 3000: O.dt = 2e-4')] + O.engines[3:]
+    O.dt = 1e-5
+    with pytest.raises(RuntimeError, match='time step too large'):
+        O.run(20000, True)
+    assert O.iter == 3000 and not O.running
 
 
 @pytest.mark.parametrize('kw,msg', [(dict(frequency=10.0), 'amplitude nor Gamma'), (dict(), 'frequency'),
@@ -343,7 +358,7 @@ def test_incomplete_engine_raises_when_run(O, kw, msg):
     O.engines = [ForceResetter(), VibrationEngine(**kw), NewtonIntegrator()]
     O.dt = 1e-5
     with pytest.raises(RuntimeError, match=msg):
-        O.run(3, True)
+        O.step()                                   # synchronous (see the test above)
 
 
 # --- contact physics: a sphere in a vibrating box ---------------------------------------------
