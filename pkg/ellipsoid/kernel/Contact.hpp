@@ -204,9 +204,10 @@ namespace detail {
 		void tangentHessian(const Iterate<T>& it, const Vec3<T>& t1, const Vec3<T>& t2, T& a11, T& a12, T& a22) const
 		{
 			a11 = a12 = a22 = T(0);
-			addTangentHessian(M2, it.s2, t1, t2, a11, a12, a22);
-			if (!point1) addTangentHessian(M1, it.s1, t1, t2, a11, a12, a22);
+			addTangentHessianTrace(M2, tr2, it.s2, t1, t2, a11, a12, a22);
+			if (!point1) addTangentHessianTrace(M1, tr1, it.s1, t1, t2, a11, a12, a22);
 		}
+		T tr1 = T(0), tr2 = T(0); // traces of M1, M2 (= Σ s_i²)
 		T rhoMinSum = T(0); // ρmin1 + ρmin2 (smallest curvature radii, s_min²/s_max): A ⪰ (rhoMinSum + g) I
 	};
 
@@ -404,6 +405,8 @@ ContactResult<T> contactEllipsoidEllipsoid(
 	P.d              = e2.c_W - e1.c_W;
 	P.M1             = shapeMatrix(e1);
 	P.M2             = shapeMatrix(e2);
+	P.tr1            = e1.s.squaredNorm();
+	P.tr2            = e2.s.squaredNorm();
 	const T R1       = boundingRadius(e1), R2 = boundingRadius(e2);
 	const T Lref     = std::min(e1.s.minCoeff(), e2.s.minCoeff());
 	const T dn       = P.d.norm();

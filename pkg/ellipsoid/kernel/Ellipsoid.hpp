@@ -65,7 +65,12 @@ template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e)
 	const T        m12 = a1 * R(2, 0) + b1 * R(2, 1) + c1 * R(2, 2);
 	const T        m22 = a2 * R(2, 0) + b2 * R(2, 1) + c2 * R(2, 2);
 	Mat3<T>        M;
-	M << m00, m01, m02, m01, m11, m12, m02, m12, m22;
+	M(0, 0) = m00;
+	M(0, 1) = M(1, 0) = m01;
+	M(0, 2) = M(2, 0) = m02;
+	M(1, 1) = m11;
+	M(1, 2) = M(2, 1) = m12;
+	M(2, 2) = m22;
 	return M;
 }
 
@@ -111,6 +116,19 @@ inline void addTangentHessian(const Mat3<T>& M_W, const SupportData<T>& sd, cons
 	a11 += (dot3(t1, Mt1) - x1 * x1) * ih;
 	a12 += (dot3(t1, Mt2) - x1 * x2) * ih;
 	a22 += (dot3(t2, Mt2) - x2 * x2) * ih;
+}
+
+/// Same with one matrix-vector product: t1ᵀMt1 + t2ᵀMt2 = tr M − nᵀMn = Σ s_i² − h² for unit n.
+template <class T>
+inline void addTangentHessianTrace(const Mat3<T>& M_W, T traceM, const SupportData<T>& sd, const Vec3<T>& t1, const Vec3<T>& t2, T& a11,
+                                   T& a12, T& a22)
+{
+	const Vec3<T> Mt1 = mul3(M_W, t1);
+	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = T(1) / sd.h;
+	const T       m11 = dot3(t1, Mt1), m12 = dot3(t2, Mt1), m22 = traceM - sd.h * sd.h - m11;
+	a11 += (m11 - x1 * x1) * ih;
+	a12 += (m12 - x1 * x2) * ih;
+	a22 += (m22 - x2 * x2) * ih;
 }
 
 /// Support function about the centre, h(n_W) = sqrt(n^T R S^2 R^T n).

@@ -117,6 +117,7 @@ namespace detail {
 				P.d      = w - v[i];
 				P.M2     = M;
 				P.point1 = true;
+				P.tr2    = E.s.squaredNorm();
 				P.rhoMinSum = smin * smin / E.s.maxCoeff();
 				const T dn = P.d.norm();
 				P.scale    = dn + E.s.maxCoeff();
