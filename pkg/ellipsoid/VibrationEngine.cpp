@@ -145,9 +145,7 @@ void VibrationEngine::pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boo
 	}
 	if (kw.has_key("amplitude") && kw.has_key("Gamma"))
 		throw std::invalid_argument("VibrationEngine: give amplitude or Gamma, not both");
-	if (kw.has_key("duration") && kw.has_key("cycles")) {
-		// allowed when consistent (checked in postLoad), as after a load
-	}
+	// duration and cycles together are allowed when they agree (checked in postLoad)
 }
 
 Real VibrationEngine::fractionalCycles(Real tau) const
