@@ -10,7 +10,7 @@
 #include "PairSet.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -80,15 +80,15 @@ int main(int argc, char** argv)
 				maxIt = std::max<long>(maxIt, r.iterations);
 				notConv += (r.status != ContactStatus::Converged);
 			}
-			// timing: repeat the whole set until >= 0.3 s
-			double  sink = 0;
-			long    reps = 0;
-			const auto t0 = std::chrono::steady_clock::now();
-			double  el   = 0;
+			// timing: process CPU time (robust on a shared machine), repeat the whole set until >= 0.3 s
+			double        sink = 0;
+			long          reps = 0;
+			const std::clock_t t0 = std::clock();
+			double        el   = 0;
 			do {
 				for (int k = 0; k < N; ++k) sink += contactEllipsoidEllipsoid(P[k].e1, P[k].e2, o, warm ? &W[k] : nullptr).distance;
 				++reps;
-				el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+				el = double(std::clock() - t0) / CLOCKS_PER_SEC;
 			} while (el < 0.3);
 			const double ns = el / double(reps * N) * 1e9;
 			std::printf("| %s | %s | %.1e | %.1e | %.1e | %.1e | %.1e | %.1e | %.1e | %.2f | %ld | %ld | %.0f |%s\n", names[pi], warm ? "warm" : "cold",

@@ -29,15 +29,19 @@
 // (needle tips / disc rims in deep overlap: problem (1) is then non-convex).
 // The solver is a projected (tangent-plane) Newton ascent on the sphere:
 //     u = (A + σI)⁻¹ Tᵀ∇g,  n ← (n + T u)/|n + T u|,
-// Levenberg shift σ ≥ 0 keeps the step an ascent direction, |u| is capped by a
-// trust radius, and a backtracking line search accepts only non-decreasing g.
+// a Levenberg shift σ > 0 only when A is not positive definite keeps the step an
+// ascent direction, |u| is capped by a trust radius, and a backtracking line
+// search accepts only non-decreasing g.  After a step smaller than chordAngle the
+// curvature part of A is reused (chord Newton; Exact disables it).  A needs one
+// mat-vec per body: t1ᵀMt1 + t2ᵀMt2 = tr M − h².
 // Working on the tangent plane removes the degeneracy of ∇²h along n (a sphere
 // has ∇²h = r P), so near-spheres are as well conditioned as spheres.  At a
 // stationary point with an indefinite A (saddle), the solver steps along the
 // negative-curvature direction and continues.  Cold start: best of several
 // seeds (centre line d, the exact normal of the co-axial case (N1+N2)⁻²d with
-// N = R S Rᵀ, the normals M1⁻¹d and M2⁻¹d, and, when overlapping, the six
-// principal axes, the Perram–Wertheim normal C(λ)⁻¹d); with overlap deeper than
+// N = R S Rᵀ, the Perram–Wertheim normal C(λ)⁻¹d, C = (1−λ)M1 + λM2 at
+// λ = h1/(h1+h2) (exact for spheres), the normals M1⁻¹d and M2⁻¹d, and, when all
+// of these overlap, the six principal axes); with overlap deeper than
 // restartDepthRatio·(ρmin1+ρmin2), `restarts` further Newton runs from the next
 // seeds keep the best maximum, and the sign is certified by the exact
 // Perram–Wertheim test (certifyOverlap; a false overlap restarts from C(λ*)⁻¹d,
@@ -71,8 +75,11 @@
 // than the sum of the tip curvature radii, e.g. two 1:20 needles tip to tip
 // overlapping by more than c²/a·2) problem (1) has several local maxima; a warm
 // start follows the local one (continuity in time) and a cold start finds the
-// global one only if one of the seeds lies in its basin (restarts help).  The
+// global one only if one of the seeds lies in its basin (restarts help; the
+// sign is certified, see above).  Axisymmetric tip-to-tip overlaps deeper than
+// the tip radii have a ring of maxima (normal not unique, depth unique).  The
 // Fast preset stops after one step and flags IterationCap when not converged.
+// Measured accuracy and cost: doc/kernel.md.
 // No heap allocation and no static mutable state on any path (OpenMP safe).
 #pragma once
 
