@@ -265,3 +265,61 @@ TEST(Box, GeneralEllipsoidVsOracleWhenApart)
 	EXPECT_NEAR(r.distance, -1e-4, 1e-15);
 	EXPECT_LT(angleBetween(r.normal_W, Vec3d(0, 0, 1)), 1e-15);
 }
+
+namespace {
+// Independent check for overlapping polytope contacts: the maximum of
+// n·(c−o) − max_i n·v_i − h_E(n) over a dense Fibonacci grid of normals (long double,
+// oracle's body-frame support function) is a lower bound of the true signed distance.
+long double polytopeGridMax(const std::vector<Vec3d>& verts, const Ell& e, int N)
+{
+	const auto  E  = oracle::fromKernel<long double>(e);
+	long double bm = -1e300L;
+	for (int i = 0; i < N; ++i) {
+		const long double      z = 1 - (2.0L * i + 1) / N, r = std::sqrt(1 - z * z), a = 3.883222077450933L * i;
+		oracle::V3<long double> n { { r * std::cos(a), r * std::sin(a), z } };
+		long double            hp = -1e300L;
+		for (const auto& v : verts) hp = std::max(hp, n[0] * (long double)v[0] + n[1] * (long double)v[1] + n[2] * (long double)v[2]);
+		bm = std::max(bm, n[0] * E.c[0] + n[1] * E.c[1] + n[2] * E.c[2] - hp - E.h(n));
+	}
+	return bm;
+}
+} // namespace
+
+// Overlaps up to 20 % of the smaller semi-axis (the DEM range): never below the dense grid,
+// i.e. the global maximum is found. (Deeper overlaps can end at a lower local maximum:
+// doc/kernel.md, known failure modes.)
+TEST(Polytope, OverlapNeverBelowDenseGridOfNormals)
+{
+	Rng rng(27);
+	int checked = 0;
+	for (int k = 0; k < 600; ++k) {
+		Ell e { Vec3d(uniform(rng, -0.5, 1.5), uniform(rng, -0.5, 1.4), 0), randomRotation(rng), randomShape(rng, 0.4, 10) };
+		e.c_W[2] = (k % 2 ? 1 : -1) * (supportFunction(e, Vec3d(0, 0, 1)) - uniform(rng, 0, 0.25) * e.s.minCoeff()); // shallow, either side
+		const std::vector<Vec3d> tri { Vec3d(0, 0, 0), Vec3d(1, 0, 0), Vec3d(0.2, 0.9, 0) };
+		const auto               r  = contactTriangleEllipsoid(tri[0], tri[1], tri[2], e, opts(Accuracy::Exact));
+		const long double        gm = polytopeGridMax(tri, e, 8000);
+		if (gm > -0.2L * e.s.minCoeff() && gm < 0) {
+			++checked;
+			EXPECT_GE(r.distance, double(gm) - 1e-12) << "triangle " << dump(e, e);
+		}
+		const Mat3d              R = randomRotation(rng);
+		const Vec3d              he(0.5, 0.3, 0.8), C(0.3, 0.2, 0);
+		std::vector<Vec3d>       box;
+		for (int i = 0; i < 8; ++i) box.push_back(C + R * Vec3d((i & 1) ? he[0] : -he[0], (i & 2) ? he[1] : -he[1], (i & 4) ? he[2] : -he[2]));
+		Ell e2 = e;
+		{ // shallow: along a random direction, at the support distance of box and ellipsoid, minus a little
+			const Vec3d u  = randomUnit(rng);
+			double      hb = 0;
+			for (int a = 0; a < 3; ++a) hb += he[a] * std::abs(u.dot(R.col(a)));
+			e2.c_W = C + (hb + supportFunction(e2, u) - uniform(rng, 0, 0.25) * e2.s.minCoeff()) * u;
+		}
+		const bool inside = ((R.transpose() * (e2.c_W - C)).cwiseAbs() - he).maxCoeff() <= 0;
+		const auto rb     = contactBoxEllipsoid(C, R, he, e2, opts(Accuracy::Exact));
+		const long double gb = polytopeGridMax(box, e2, 8000);
+		if (!inside && gb > -0.2L * e2.s.minCoeff() && gb < 0) {
+			++checked;
+			EXPECT_GE(rb.distance, double(gb) - 1e-12) << "box " << dump(e2, e2);
+		}
+	}
+	EXPECT_GT(checked, 100);
+}
