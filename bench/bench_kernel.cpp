@@ -55,6 +55,25 @@ void BM_Contact(benchmark::State& st)
 }
 BENCHMARK(BM_Contact)->ArgNames({ "preset", "warm" })->ArgsProduct({ { 0, 1, 2 }, { 0, 1 } });
 
+// Same with the bodies prepared once (as an adapter would per body and time step).
+void BM_ContactPrepared(benchmark::State& st)
+{
+	const auto&                                p   = pool();
+	const auto                                 acc = Accuracy(st.range(0));
+	auto                                       o   = ContactOptions<double>::preset(acc);
+	std::vector<PreparedEllipsoid<double>>     q1, q2;
+	for (const auto& x : p.P) {
+		q1.push_back(prepare(x.e1));
+		q2.push_back(prepare(x.e2));
+	}
+	size_t k = 0;
+	for (auto _ : st) {
+		const size_t i = k++ & 1023;
+		benchmark::DoNotOptimize(contactEllipsoidEllipsoid(q1[i], q2[i], o, &p.W[i]));
+	}
+}
+BENCHMARK(BM_ContactPrepared)->ArgName("preset_warm")->Arg(0)->Arg(1)->Arg(2);
+
 void BM_OverlapPW(benchmark::State& st)
 {
 	const auto& p = pool();

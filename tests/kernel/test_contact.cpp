@@ -424,3 +424,24 @@ TEST(Contact, RegressionFalseDeepOverlapNeedleDisc)
 		EXPECT_FALSE(overlapEllipsoidEllipsoid(e1, e2));
 	}
 }
+
+TEST(Contact, PreparedBodiesGiveIdenticalResults)
+{
+	Rng rng(18);
+	for (int k = 0; k < 100; ++k) {
+		Ell        e1 { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1.0, 10) };
+		Ell        sh { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 0.5, 10) };
+		Ell        e2 = placeAt(e1, sh, randomUnit(rng), uniform(rng, -0.1, 0.05) * lref(e1, sh));
+		const auto q1 = prepare(e1), q2 = prepare(e2);
+		for (Accuracy a : { Accuracy::Fast, Accuracy::Balanced, Accuracy::Exact }) {
+			const auto r = contactEllipsoidEllipsoid(e1, e2, opts(a));
+			const auto s = contactEllipsoidEllipsoid(q1, q2, opts(a));
+			EXPECT_EQ(r.distance, s.distance);
+			EXPECT_EQ(r.normal_W, s.normal_W);
+			EXPECT_EQ(r.iterations, s.iterations);
+		}
+	}
+	Ell bad { Vec3d::Zero(), Mat3d::Identity(), Vec3d(1, -1, 1) };
+	EXPECT_FALSE(prepare(bad).valid);
+	EXPECT_EQ(contactEllipsoidEllipsoid(prepare(bad), prepare(bad), opts(Accuracy::Balanced)).status, ContactStatus::Degenerate);
+}

@@ -1,8 +1,8 @@
 // ellipack — exact ellipsoid overlap test and cheap pre-filters. Included by Contact.hpp.
 //
 // Perram & Wertheim (1985, "Statistical mechanics of hard ellipsoids. I. Overlap
-// algorithm and the contact function", J. Comput. Phys. 58), eq. (11)-(14) in the
-// form with the inverse shape matrices M = A⁻¹ = R S² Rᵀ:
+// algorithm and the contact function", J. Comput. Phys. 58), their contact function
+// written with the inverse shape matrices M = A⁻¹ = R S² Rᵀ:
 //     F(λ) = min_x [ λ (x−c1)ᵀA1(x−c1) + (1−λ)(x−c2)ᵀA2(x−c2) ]
 //          = λ(1−λ) dᵀ C(λ)⁻¹ d,   C(λ) = (1−λ) M1 + λ M2,   d = c2 − c1,
 // concave in λ ∈ [0,1] (a minimum of functions affine in λ).  The ellipsoids

@@ -115,7 +115,7 @@ namespace detail {
 			for (int i = 0; i < nv && !separated; ++i) {
 				PairProblem<T> P;
 				P.d      = w - v[i];
-				P.M2     = M;
+				P.M2p    = &M;
 				P.point1 = true;
 				P.tr2    = E.s.squaredNorm();
 				P.rhoMinSum = smin * smin / E.s.maxCoeff();
