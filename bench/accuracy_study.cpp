@@ -62,7 +62,7 @@ int main(int argc, char** argv)
 	std::printf("Oracle: worst stationarity residual |P(p2-p1)|/Lref = %.2e.\n\n", worstOracleStationarity);
 	std::printf("| preset | start | depth err/Lref median | depth err/Lref p99.9 | depth err/Lref max | normal angle median [rad] | "
 	            "normal angle p99.9 [rad] | point err/Lref median | point err/Lref p99.9 | mean iter | max iter | not converged | "
-	            "time/solve [ns] |\n");
+	            "CPU time/solve [ns] |\n");
 	std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
 	const char* names[] = { "Fast", "Balanced", "Exact" };
 	for (int pi = 0; pi < 3; ++pi)
