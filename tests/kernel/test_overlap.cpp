@@ -17,11 +17,15 @@ TEST(Overlap, AgreesWithConstructedSignedDistance)
 		Ell          e2 = placeAt(e1, sh, randomUnit(rng), f * L);
 		const bool   ov = overlapEllipsoidEllipsoid(e1, e2);
 		// separated by construction (convex case: the constructed normal is the global maximiser)
-		if (f > 0) EXPECT_FALSE(ov) << f << dump(e1, e2);
-		// overlapping by construction: g(n) = f L < 0 is a lower bound, so -f L is not a proof... but the
-		// maximum is < 0 only if overlapping; check against the solver
+		if (f > 0) {
+			EXPECT_FALSE(ov) << f << dump(e1, e2);
+		}
+		// overlapping by construction is not a proof (g(n) = f L < 0 is only a lower bound of the
+		// maximum): compare with the solver's sign outside a band
 		const auto   r = contactEllipsoidEllipsoid(e1, e2, opts(Accuracy::Exact));
-		if (std::abs(r.distance) > 1e-9 * L) EXPECT_EQ(ov, r.distance < 0) << r.distance << dump(e1, e2);
+		if (std::abs(r.distance) > 1e-9 * L) {
+			EXPECT_EQ(ov, r.distance < 0) << r.distance << dump(e1, e2);
+		}
 		(ov ? nOv : nAp)++;
 		// pre-filters are conservative: never reject an overlapping pair
 		if (ov) {

@@ -315,9 +315,9 @@ namespace detail {
 			bool accepted = false;
 			for (int k = 0; k < opt.maxBacktracks; ++k, step *= T(0.5)) {
 				const T u0 = step * u[0], u1 = step * u[1];
-				Vec3<T> m(cur.n[0] + u0 * t1[0] + u1 * t2[0], cur.n[1] + u0 * t1[1] + u1 * t2[1], cur.n[2] + u0 * t1[2] + u1 * t2[2]);
-				const T im = T(1) / sqrt(dot3(m, m));
-				P.eval(Vec3<T>(m[0] * im, m[1] * im, m[2] * im), trial);
+				const Vec3<T> nt(cur.n[0] + u0 * t1[0] + u1 * t2[0], cur.n[1] + u0 * t1[1] + u1 * t2[1], cur.n[2] + u0 * t1[2] + u1 * t2[2]);
+				const T       im = T(1) / sqrt(dot3(nt, nt));
+				P.eval(Vec3<T>(nt[0] * im, nt[1] * im, nt[2] * im), trial);
 				if (trial.g >= cur.g - slack) {
 					accepted = true;
 					lastStep = step * u.norm();
