@@ -49,8 +49,8 @@
 // Warm start: the given normal (the centre line instead if it is better and the
 // warm normal points away from it).
 //
-// GUARANTEE.  Only ascent steps are accepted and g(n) ≤ dist for every unit n,
-// so whatever the status, `distance` is a LOWER bound of the true signed
+// GUARANTEE.  g(n) ≤ dist for every unit n (and accepted steps do not decrease g
+// beyond rounding), so whatever the status, `distance` is a LOWER bound of the true signed
 // distance (penetration depth is never under-estimated), p1 lies exactly on
 // the surface of body 1 and p2 on that of body 2 (up to rounding).
 //
