@@ -197,7 +197,8 @@ bool Ig2_Facet_Ellipsoid_ScGeom::go(
 	}
 	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, e, opt, warmNormal(c));
 	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
-	return fill(r, h, h, state1, state2, shift2, force, c);
+	// the facet's "radius" is twice the grain's, as Ig2_Facet_Sphere_ScGeom gives it 2r
+	return fill(r, 2 * h, h, state1, state2, shift2, force, c);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Facet_Ellipsoid_ScGeom)

@@ -22,8 +22,8 @@ namespace yade {
  *    solution; penetrationDepth = -(signed distance), positive when overlapping;
  *  - contactPoint: midpoint of the two surface points (deepest points when overlapping);
  *  - radius1, radius2: support distance of each ellipsoid along the normal,
- *    h_i = |(p_i - c_i)·n| (the radius for a sphere); a wall, box or facet gets the
- *    ellipsoid's value, as YADE's Ig2_*_Sphere give it the sphere radius. FrictPhys
+ *    h_i = |(p_i - c_i)·n| (the radius for a sphere); a wall or box gets the
+ *    ellipsoid's h and a facet 2h, as YADE's Ig2_*_Sphere give them r and 2r. FrictPhys
  *    takes kn from these at contact creation (kn = 2 E1 h1 E2 h2 / (E1 h1 + E2 h2)), so
  *    a needle touched on its tip is stiffer than touched on its side, by a/b;
  *  - shear increment and relative velocity from the true branch vectors
@@ -60,7 +60,7 @@ protected:
 public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(EllipsoidIGeomFunctor,IGeomFunctor,"Common base of ellipack's ellipsoid :yref:`IGeomFunctor` classes: the accuracy setting of the minimum-distance contact solver and its outcome counters. The warm start of each solve is the interaction's previous :yref:`normal<ScGeom.normal>`.",
-		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset: ``'fast'`` (one warm-started Newton step per contact and step), ``'balanced'`` (converged to 1e-9 of the smaller semi-axis, ≤ 12 steps), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md."))
+		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset: ``'fast'`` (one warm-started Newton step per contact and step, ≤ 6 from a cold start; tolerance 1e-4), ``'balanced'`` (tolerance 1e-6 of the smaller semi-axis on the contact-point mismatch, ≤ 20 steps; depth error ~1e-12), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md."))
 		((Real,tolerance,-1,Attr::triggerPostLoad,"Convergence tolerance relative to the smaller semi-axis [-]; negative: the preset's."))
 		((int,maxIterations,-1,Attr::triggerPostLoad,"Newton steps allowed per solve; negative: the preset's.")),
 		/*ctor*/ postLoad(*this);,
