@@ -36,12 +36,12 @@ def cases(scale):
     a = dict(title='(a) two sizes, ratio 2 (prolate 2 mm / oblate 4 mm)',
              mixture=Mixture([Family('d2_prolate2', 0.5, Fixed(2 * mm), Prolate(2.0)),
                               Family('d4_oblate2', 0.5, Fixed(4 * mm), Oblate(2.0))]),
-             container=Box((0, 0, 0), (side, side, 40 * mm)), targetHeight=14 * mm, layerThickness=7 * mm)
+             container=Box((0, 0, 0), (side, side, 25 * mm)), targetHeight=14 * mm, layerThickness=7 * mm)
     b = dict(title='(b) three sizes 1 : 1.5 : 5 (1.5, 2.25, 7.5 mm)',
              mixture=Mixture([Family('d1.5_prolate1.5', 0.35, Fixed(1.5 * mm), Prolate(1.5)),
                               Family('d2.25_oblate1.5', 0.35, Fixed(2.25 * mm), Oblate(1.5)),
                               Family('d7.5_prolate1.5', 0.30, Fixed(7.5 * mm), Prolate(1.5))]),
-             container=Box((0, 0, 0), (side * 0.85, side * 0.85, 50 * mm)), targetHeight=16 * mm,
+             container=Box((0, 0, 0), (side * 0.85, side * 0.85, 30 * mm)), targetHeight=16 * mm,
              layerThickness=16 * mm)
     return {'a': a, 'b': b}
 
@@ -74,6 +74,10 @@ def run_case(key, c, spheres, outdir, seed):
     window = analysis.default_window(snap, margin=2 * dmean)
     summ = analysis.summary(snap, window=window)
     summ['window_margin_m'] = 2 * dmean
+    # rattlers: wall contacts count as constraints (without them the rattler pruning of
+    # analysis.coordination removes the whole wall-supported packing)
+    co = analysis.coordination(snap, walls=True)
+    summ['coordination'] = {k: v for k, v in co.items() if k not in ('rattler_mask', 'counts')}
     summ['deposit'] = res.info()
     analysis.write_json(summ, os.path.join(d, 'summary.json'))
     analysis.write_summary_csvs(summ, os.path.join(d, 'summary'))
@@ -82,7 +86,6 @@ def run_case(key, c, spheres, outdir, seed):
     export.write_vtk_surfaces(snap, os.path.join(d, 'surfaces.vtp'), resolution=10)
     if summ.get('rdf'):
         plots.plot_rdf(summ['rdf'], os.path.join(d, 'rdf.png'), title='g(r), %s %s' % (key, kind))
-    co = analysis.coordination(snap)
     plots.plot_coordination_distribution(co, os.path.join(d, 'coordination.png'),
                                          title='contact numbers, %s %s' % (key, kind))
     z, p = summ['profile']['z'], summ['profile']['phi']

@@ -668,7 +668,6 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
         byFam = {n: [] for n in fam_names}
         vol_f = {n: 0. for n in fam_names}
         layers, k0, steps, t_layers = [], 0, 0, 0.
-    mats = {m.label[len('grains_'):]: m for m in O.materials if m.label.startswith('grains_')}
     weights = np.array([f.volumeFraction for f in mixture.families])
     colors = {f.name: tuple(f.color) if f.color else _PALETTE[k % len(_PALETTE)]
               for k, f in enumerate(mixture.families)}
@@ -760,11 +759,17 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
             raise ValueError('layer %d needs a placement slab up to %.4g m, above the container top %.4g m: '
                              'use thinner layers or a taller container' % (k + 1, zhi, floor + container.height))
         placer = _Placer(2 * Rmax)
+        # by label: after a checkpoint reload O.materials holds new instances
+        mats = {m.label[len('grains_'):]: m for m in O.materials if m.label.startswith('grains_')}
         new = []
         for name, d, s, rot in grains:
             R = 0.5 * d if spheres else max(s)
             q = _quat(rot)
-            for _ in range(maxTries):
+            for t in range(maxTries):
+                if t and t % 100 == 0:              # crowded slab: let it grow upwards
+                    zhi += 2 * R
+                    if container.topLimited and zhi > floor + container.height:
+                        zhi = floor + container.height
                 p = container.randomPoint(prng, R, zlo + R, zhi - R)
                 if placer.fits(p, R, q, s, spheres):
                     break

@@ -1,0 +1,26 @@
+"""yade-batch study: packing fraction against aspect ratio (monodisperse spheroids,
+volume-equivalent d = 3 mm; ratio = polar/equatorial semi-axis, < 1 oblate, > 1 prolate),
+each also with the equivalent spheres (spheres=1).
+
+  yade-batch scripts/study_aspect_ratio.table scripts/study_aspect_ratio.py
+  /usr/bin/python3 scripts/study_aspect_ratio.py            # one job with the defaults
+Writes out/studies/aspect_ratio/<d.id>.json (see ellipack.studies.run_job).
+"""
+import os
+os.environ.setdefault('OMP_NUM_THREADS', '1')
+import ellipack  # noqa: F401  (yade-batch's -L does not reach jobs)
+from yade import utils
+from ellipack.deposit import Box, Family, Fixed, Mixture, Spheroid, Vibration
+from ellipack.studies import run_job
+
+utils.readParamsFromTable(ratio=2.0, spheres=0, seed=1, side=0.018, height=0.012, outdir='out/studies',
+                          noTableOk=True)
+from yade.params import table as t  # noqa: E402
+
+mm = 1e-3
+mix = Mixture([Family('r%g' % t.ratio, 1.0, Fixed(3 * mm), Spheroid(t.ratio))])
+R = mix.boundingRadius()
+run_job('aspect_ratio', {'ratio': t.ratio, 'spheres': t.spheres, 'seed': t.seed}, mix,
+        Box((0, 0, 0), (t.side, t.side, 5 * t.height)), t.height, max(t.height / 2, 2.05 * R),
+        t.outdir, seed=int(t.seed), spheres=bool(t.spheres),
+        vibration=Vibration(Gamma=1.5, frequency=60, cycles=6, rampCycles=1, final=True))
