@@ -60,9 +60,9 @@ def test_checkpoint_resume_equals_uninterrupted(O, tmp_path):
 
 def test_vibrated_deposit_at_rest_in_container(O):
     mix = Mixture([Family('p', 0.5, Fixed(3 * mm), Prolate(2)), Family('o', 0.5, Fixed(4 * mm), Oblate(2))])
-    box = Box((0, 0, 0), (18 * mm, 18 * mm, 50 * mm))
+    box = Box((0, 0, 0), (22 * mm, 22 * mm, 50 * mm))
     st = Stability()
-    res = deposit(mix, box, targetHeight=12 * mm, layerThickness=6 * mm, seed=3, progress=None,
+    res = deposit(mix, box, targetHeight=13 * mm, layerThickness=6.5 * mm, seed=3, progress=None,
                   vibration=Vibration(Gamma=1.5, frequency=60, cycles=4, rampCycles=1, perLayer=True, final=True),
                   stability=st)
     from yade import utils
