@@ -76,7 +76,7 @@ def run_case(key, c, spheres, outdir, seed):
     summ['window_margin_m'] = 2 * dmean
     # rattlers: wall contacts count as constraints (without them the rattler pruning of
     # analysis.coordination removes the whole wall-supported packing)
-    co = analysis.coordination(snap, walls=True)
+    co = analysis.coordination(snap, walls=True, min_contacts=2)
     summ['coordination'] = {k: v for k, v in co.items() if k not in ('rattler_mask', 'counts')}
     summ['deposit'] = res.info()
     analysis.write_json(summ, os.path.join(d, 'summary.json'))
