@@ -105,7 +105,7 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 	const auto e2 = kernelEllipsoid(cm2.get(), state2, shift2);
 	// bounding spheres apart: no contact (cheap rejection of the collider's candidates)
 	if (!c->isReal() && !force && (e2.c_W - e1.c_W).norm() > e1.s.maxCoeff() + e2.s.maxCoeff()) return false;
-	const Result r = kernel::contactEllipsoidEllipsoid(e1, e2, opt, warmNormal(c));
+	const Result r = kernel::contactEllipsoidEllipsoid(e1, e2, callOptions(force), warmNormal(c));
 	return fill(r, supportRadius(r.p1_W, e1.c_W, r.normal_W), supportRadius(r.p2_W, e2.c_W, r.normal_W), state1, state2, shift2, force, c);
 }
 
@@ -124,7 +124,7 @@ bool Ig2_Sphere_Ellipsoid_ScGeom::go(
 	const Real radius = static_cast<const Sphere*>(cm1.get())->radius;
 	const auto e      = kernelEllipsoid(cm2.get(), state2, shift2);
 	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > radius + e.s.maxCoeff()) return false;
-	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, e, opt, warmNormal(c));
+	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, e, callOptions(force), warmNormal(c));
 	return fill(r, radius, supportRadius(r.p2_W, e.c_W, r.normal_W), state1, state2, shift2, force, c);
 }
 
@@ -166,7 +166,7 @@ bool Ig2_Box_Ellipsoid_ScGeom::go(
 	const Box* box = static_cast<const Box*>(cm1.get());
 	const auto e   = kernelEllipsoid(cm2.get(), state2, shift2);
 	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > box->extents.norm() + e.s.maxCoeff()) return false;
-	const Result r = kernel::contactBoxEllipsoid(state1.pos, state1.ori.toRotationMatrix(), box->extents, e, opt, warmNormal(c));
+	const Result r = kernel::contactBoxEllipsoid(state1.pos, state1.ori.toRotationMatrix(), box->extents, e, callOptions(force), warmNormal(c));
 	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
 	return fill(r, h, h, state1, state2, shift2, force, c);
 }
@@ -195,7 +195,7 @@ bool Ig2_Facet_Ellipsoid_ScGeom::go(
 		const Real     rf = std::sqrt(std::max({ (v0 - g).squaredNorm(), (v1 - g).squaredNorm(), (v2 - g).squaredNorm() }));
 		if ((e.c_W - g).norm() > rf + e.s.maxCoeff()) return false;
 	}
-	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, e, opt, warmNormal(c));
+	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, e, callOptions(force), warmNormal(c));
 	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
 	// the facet's "radius" is twice the grain's, as Ig2_Facet_Sphere_ScGeom gives it 2r
 	return fill(r, 2 * h, h, state1, state2, shift2, force, c);

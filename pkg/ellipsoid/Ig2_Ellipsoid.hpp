@@ -54,6 +54,14 @@ protected:
 	// Common tail of every go(): count, decide whether an interaction exists, fill the ScGeom.
 	bool fill(const Result& r, Real radius1, Real radius2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
 	          const shared_ptr<Interaction>& c) const;
+	// solver options of one call: an interaction requested with force=True gets the converged
+	// distance even when the bodies are apart (no early exit on separation)
+	Options callOptions(bool force) const
+	{
+		Options o = opt;
+		if (force) o.separationMargin = std::numeric_limits<Real>::infinity();
+		return o;
+	}
 	// previous normal of a real interaction (from body 1 to body 2), for the warm start
 	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c);
 

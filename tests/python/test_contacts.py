@@ -126,14 +126,19 @@ SPHERE_LIMIT_SCRIPT = textwrap.dedent('''
         for k in range(10):
             O.run(100, True)
             traj.append([list(b.state.pos) for b in grains])
-        if settleSteps:          # O.run(0) would run forever
-            O.run(settleSteps, True)
-        zmax = max(b.state.pos[2] + rr for b, rr in zip(grains, radii))
-        phi = sum(4 / 3 * math.pi * rr ** 3 for rr in radii) / (0.2 * 0.2 * zmax)
+        for k in range(settleSteps // 4000):
+            O.run(4000, True)
+            if utils.unbalancedForce() < 0.01:
+                break
+        from ellipack import analysis
+        snap = analysis.snapshot_from_scene(O, container={'kind': 'box', 'lo': (0, 0, 0), 'hi': (0.2, 0.2, 1.0)})
+        # the pack is ~3.5 diameters high: a window over the lower 2 diameters (walls included,
+        # the same for both runs)
+        phi = analysis.packing_fraction(snap, window=((0, 0, 0.002), (0.2, 0.2, 0.022)))
         contacts = [i for i in O.interactions if i.isReal and O.bodies[i.id1].dynamic and O.bodies[i.id2].dynamic]
         return {'traj': traj, 'phi': phi, 'z': 2 * len(contacts) / len(grains), 'unb': utils.unbalancedForce()}
 
-    res = {m: run(m, 0 if m == 'ellipsoid-spherical-rotation' else 12000)
+    res = {m: run(m, 0 if m == 'ellipsoid-spherical-rotation' else 40000)
            for m in ('sphere', 'ellipsoid-spherical-rotation', 'ellipsoid')}
     print('RESULT', json.dumps(res))
 ''')
@@ -158,7 +163,7 @@ def test_sphere_limit_deposition_reproduces_yade_spheres(tmp_path):
     # end state: same packing fraction and coordination number
     assert res['ellipsoid']['phi'] == pytest.approx(res['sphere']['phi'], rel=0.02)
     assert res['ellipsoid']['z'] == pytest.approx(res['sphere']['z'], rel=0.1)
-    assert 0.5 < res['sphere']['phi'] < 0.66
+    assert 0.5 < res['sphere']['phi'] < 0.66         # random packing with wall layering
     assert res['sphere']['unb'] < 0.05 and res['ellipsoid']['unb'] < 0.05
 
 

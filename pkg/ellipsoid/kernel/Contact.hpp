@@ -497,11 +497,19 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 	bool                  cold = true;
 	detail::Seeds<T>      S;
 	ContactStatus         status;
-	if (!coinc && dn - R1 - R2 > opt.separationMargin) { // bounding spheres apart: g(d̂) ≥ |d| − R1 − R2
+	const bool hasWarm   = warmNormal_W && warmNormal_W->allFinite() && warmNormal_W->norm() > T(0);
+	bool       proveApart = !coinc && dn - R1 - R2 > opt.separationMargin; // bounding spheres apart: g(d̂) ≥ |d| − R1 − R2
+	if (!coinc && (proveApart || !hasWarm)) {
+		// Cold start: the centre line first. g(d̂) is a lower bound of the distance (1), so
+		// g(d̂) > margin proves the pair apart for the price of two support evaluations,
+		// which is the common case of a collider candidate (no seeds, no Newton step).
 		P.eval(P.d / dn, cur);
+		proveApart = proveApart || cur.g > opt.separationMargin;
+	}
+	if (proveApart) {
 		mo.separated = true;
 	} else {
-		if (warmNormal_W && warmNormal_W->allFinite() && warmNormal_W->norm() > T(0)) {
+		if (hasWarm) {
 			cold = false;
 			P.eval(warmNormal_W->normalized(), cur);
 			if (!coinc && warmNormal_W->dot(P.d) <= T(0)) { // implausible warm normal: try the centre line

@@ -1,0 +1,95 @@
+"""Cost per step of a 1000-grain ellipsoid deposition against the same scene with
+volume-equivalent YADE spheres, measured in one run (medians of repeated runs), and the
+share of time in the ellipsoid functors (O.timingEnabled).
+
+    /usr/bin/python3 scripts/bench_contacts.py [--grains 1000] [--steps 2000] [--repeats 3]
+"""
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+import ellipack
+from ellipack import ellipsoid, engines, criticalTimeStep
+from yade import O, utils, timing
+from yade.minieigenHP import Quaternion
+from yade.wrapper import FrictMat
+
+
+def build(kind, n, seed=1):
+    O.reset()
+    O.materials.append(FrictMat(young=1e6, poisson=0.3, density=2650, frictionAngle=0.5))
+    rng = np.random.default_rng(seed)
+    s = np.array([0.006, 0.004, 0.0025])        # triaxial grain, equivalent radius 0.0039 m
+    req = float(np.prod(s) ** (1 / 3))
+    side = int(math.ceil(n ** (1 / 3)))
+    pitch = 2.2 * s.max()
+    L = side * pitch
+    O.bodies.append(utils.aabbWalls([(0, 0, 0), (L, L, 3 * L)], thickness=0.01))
+    k = 0
+    for iz in range(side + 2):
+        for iy in range(side):
+            for ix in range(side):
+                if k == n:
+                    break
+                p = ((ix + 0.5) * pitch, (iy + 0.5) * pitch, (iz + 0.5) * pitch)
+                if kind == 'ellipsoid':
+                    q = rng.normal(size=4)
+                    O.bodies.append(ellipsoid(p, s, orientation=Quaternion(*(q / np.linalg.norm(q)))))
+                else:
+                    O.bodies.append(utils.sphere(p, req, color=(0.2, 0.4, 0.8)))
+                k += 1
+    O.engines = engines(damping=0.3, verletDist=0.25 * req)
+    return s, req
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--grains', type=int, default=1000)
+    ap.add_argument('--steps', type=int, default=2000)
+    ap.add_argument('--warmup', type=int, default=3000)
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--out', default=None)
+    a = ap.parse_args()
+    # one time step for both scenes: the ellipsoids' (the smaller)
+    build('ellipsoid', a.grains)
+    dt = 0.3 * criticalTimeStep()
+    res = {'ellipsoid': [], 'sphere': []}
+    share = {}
+    for r in range(a.repeats):
+        for kind in ('ellipsoid', 'sphere'):
+            build(kind, a.grains)
+            O.dt = dt
+            O.run(a.warmup, True)           # grains falling onto each other: contacts exist
+            O.timingEnabled = r == 0
+            for f in O.engines[2].geomDispatcher.functors:
+                if hasattr(f, 'resetCounters'):
+                    f.resetCounters()
+            t = time.perf_counter()
+            O.run(a.steps, True)
+            res[kind].append((time.perf_counter() - t) / a.steps)
+            if O.timingEnabled:
+                # YADE 2023.02a times engines, not functors: the InteractionLoop share holds
+                # the Ig2 functors (plus Ip2 and the law, identical in both scenes)
+                tot = sum(e.execTime for e in O.engines)
+                ig2 = [f for f in O.engines[2].geomDispatcher.functors if hasattr(f, 'nSolves')]
+                share[kind] = {
+                    'engineShare': {(e.label or e.__class__.__name__): e.execTime / tot for e in O.engines},
+                    'realContactsPerGrain': 2 * sum(1 for i in O.interactions if i.isReal) / a.grains,
+                    'ellipsoidSolvesPerStep': sum(f.nSolves for f in ig2) / a.steps,
+                    'iterationsPerSolve': sum(f.nIterations for f in ig2) / max(1, sum(f.nSolves for f in ig2)),
+                    'notConverged': sum(f.nNotConverged for f in ig2)}
+                O.timingEnabled = False
+    med = {k: float(np.median(v)) for k, v in res.items()}
+    out = {'grains': a.grains, 'steps': a.steps, 'dt': dt, 'threads': int(__import__('os').environ.get('OMP_NUM_THREADS', 0) or 0),
+           'secondsPerStep': med, 'ratio': med['ellipsoid'] / med['sphere'], 'all': res, 'timing': share}
+    print(json.dumps(out, indent=1))
+    if a.out:
+        with open(a.out, 'w') as f:
+            json.dump(out, f, indent=1)
+
+
+if __name__ == '__main__':
+    main()
