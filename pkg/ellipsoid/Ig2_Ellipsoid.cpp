@@ -32,7 +32,12 @@ EllipsoidIGeomFunctor::Options EllipsoidIGeomFunctor::makeOptions(const string& 
 	return o;
 }
 
-void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&) { opt = makeOptions(accuracy, tolerance, maxIterations, getClassName()); }
+void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&)
+{
+	opt                        = makeOptions(accuracy, tolerance, maxIterations, getClassName());
+	optForced                  = opt;
+	optForced.separationMargin = std::numeric_limits<Real>::infinity();
+}
 
 void EllipsoidIGeomFunctor::resetCounters()
 {

@@ -34,7 +34,8 @@ class EllipsoidIGeomFunctor : public IGeomFunctor {
 public:
 	using Options = ellipack::kernel::ContactOptions<Real>;
 	using Result  = ellipack::kernel::ContactResult<Real>;
-	Options opt; // derived from accuracy/tolerance/maxIterations in postLoad (read-only in go())
+	Options opt;       // derived from accuracy/tolerance/maxIterations in postLoad (read-only in go())
+	Options optForced; // the same without the early exit on separation (force=True requests)
 
 	// Real accumulators (YADE provides their zero): exact counts up to 2^53
 	mutable OpenMPAccumulator<Real> nSolves, nIterations, nNotConverged, nDegenerate;
@@ -56,12 +57,7 @@ protected:
 	          const shared_ptr<Interaction>& c) const;
 	// solver options of one call: an interaction requested with force=True gets the converged
 	// distance even when the bodies are apart (no early exit on separation)
-	Options callOptions(bool force) const
-	{
-		Options o = opt;
-		if (force) o.separationMargin = std::numeric_limits<Real>::infinity();
-		return o;
-	}
+	const Options& callOptions(bool force) const { return force ? optForced : opt; }
 	// previous normal of a real interaction (from body 1 to body 2), for the warm start
 	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c);
 

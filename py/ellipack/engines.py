@@ -44,21 +44,19 @@ def sceneShapes(O=None):
     return {b.shape.__class__.__name__ for b in O.bodies if b is not None and b.shape is not None}
 
 
-def _grain_sizes(O):
-    """Smallest semi-axis / radius and smallest equivalent radius over the grains."""
-    smin, req = math.inf, math.inf
+def _min_equivalent_radius(O):
+    """Smallest equivalent radius (abc)^(1/3) (radius for spheres) over the grains [m]."""
+    req = math.inf
     for b in O.bodies:
         if b is None:
             continue
         name = b.shape.__class__.__name__
         if name == 'Ellipsoid':
             s = b.shape.semiAxes
-            smin = min(smin, min(s))
             req = min(req, (s[0] * s[1] * s[2]) ** (1. / 3))
         elif name == 'Sphere':
-            smin = min(smin, b.shape.radius)
             req = min(req, b.shape.radius)
-    return smin, req
+    return req
 
 
 def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
@@ -100,7 +98,7 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         for k, v in opts.items():
             setattr(lawFunctor, k, v)
     if verletDist is None:
-        _, req = _grain_sizes(O)
+        req = _min_equivalent_radius(O)
         verletDist = 0.25 * req if math.isfinite(req) else -0.5
     if not (isinstance(verletDist, (int, float)) and math.isfinite(verletDist)):
         raise ValueError('verletDist must be a finite number [m], got %r' % (verletDist,))
