@@ -42,6 +42,7 @@ void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&)
 void EllipsoidIGeomFunctor::resetCounters()
 {
 	nSolves.reset();
+	nSeparated.reset();
 	nIterations.reset();
 	nNotConverged.reset();
 	nDegenerate.reset();
@@ -52,7 +53,9 @@ kernel::Ellipsoid<Real> EllipsoidIGeomFunctor::kernelEllipsoid(const Shape* shap
 	return kernel::Ellipsoid<Real> { st.pos + shift, st.ori.toRotationMatrix(), static_cast<const Ellipsoid*>(shape)->semiAxes };
 }
 
-const Vector3r* EllipsoidIGeomFunctor::warmNormal(const shared_ptr<Interaction>& c) { return c->isReal() ? &c->geom->cast<ScGeom>().normal : nullptr; }
+// A real interaction's geom holds the previous contact normal; a collider candidate that
+// was apart at its last solve holds the separating normal of that solve (see fill()).
+const Vector3r* EllipsoidIGeomFunctor::warmNormal(const shared_ptr<Interaction>& c) { return c->geom ? &c->geom->cast<ScGeom>().normal : nullptr; }
 
 bool EllipsoidIGeomFunctor::fill(
         const Result&                  r,
@@ -62,24 +65,39 @@ bool EllipsoidIGeomFunctor::fill(
         const State&                   state2,
         const Vector3r&                shift2,
         const bool&                    force,
-        const shared_ptr<Interaction>& c) const
+        const shared_ptr<Interaction>& c,
+        bool                           keepHint) const
 {
 	nSolves += 1;
 	nIterations += r.iterations;
 	if (r.status == kernel::ContactStatus::IterationCap) nNotConverged += 1;
 	else if (r.status == kernel::ContactStatus::Degenerate)
 		nDegenerate += 1;
+	else if (r.status == kernel::ContactStatus::Separated)
+		nSeparated += 1;
 	// invalid input (NaN state): never write it into the interaction
 	if (!std::isfinite(r.distance) || !r.normal_W.allFinite()) return false;
-	if (!c->isReal() && !force && r.distance > 0) return false;
-	const bool isNew = !c->geom;
-	if (isNew) c->geom = shared_ptr<ScGeom>(new ScGeom());
+	const bool fresh = !c->isReal();
+	if (fresh && !force && r.distance > 0) {
+		// Apart: no interaction. Keep the separating normal in a geom without phys (so the
+		// interaction stays non-real): the next solve of this candidate starts from it, and
+		// while it still separates the pair, one support evaluation per body proves the pair
+		// apart, instead of a cold solve every step. Allocated once per candidate pair; saved
+		// and reloaded with the scene (YADE saves interactions that have a geom).
+		if (keepHint) {
+			if (!c->geom) c->geom = shared_ptr<ScGeom>(new ScGeom());
+			c->geom->cast<ScGeom>().normal = r.normal_W;
+		}
+		return false;
+	}
+	if (!c->geom) c->geom = shared_ptr<ScGeom>(new ScGeom());
 	ScGeom& g          = c->geom->cast<ScGeom>();
 	g.contactPoint     = r.point_W;
 	g.penetrationDepth = -r.distance;
 	g.radius1          = radius1;
 	g.radius2          = radius2;
-	g.precompute(state1, state2, scene, c, r.normal_W, isNew, shift2, /*avoidGranularRatcheting*/ false);
+	// fresh: a new contact (no shear history, no rotation of the previous normal)
+	g.precompute(state1, state2, scene, c, r.normal_W, fresh, shift2, /*avoidGranularRatcheting*/ false);
 	return true;
 }
 
@@ -153,7 +171,7 @@ bool Ig2_Wall_Ellipsoid_ScGeom::go(
 	n[ax]            = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
 	const Result r   = kernel::contactPlaneEllipsoid(state1.pos, n, e);
 	const Real   h   = supportRadius(r.p2_W, e.c_W, n);
-	return fill(r, h, h, state1, state2, shift2, force, c);
+	return fill(r, h, h, state1, state2, shift2, force, c, /*keepHint: closed form, nothing to warm-start*/ false);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Wall_Ellipsoid_ScGeom)

@@ -38,7 +38,7 @@ public:
 	Options optForced; // the same without the early exit on separation (force=True requests)
 
 	// Real accumulators (YADE provides their zero): exact counts up to 2^53
-	mutable OpenMPAccumulator<Real> nSolves, nIterations, nNotConverged, nDegenerate;
+	mutable OpenMPAccumulator<Real> nSolves, nIterations, nNotConverged, nDegenerate, nSeparated;
 
 	void postLoad(EllipsoidIGeomFunctor&);
 	//! options of a preset ('fast', 'balanced', 'exact'), overridden by tolerance/maxIterations when > 0;
@@ -49,21 +49,24 @@ public:
 	long getIterations() const { return (long)nIterations.get(); }
 	long getNotConverged() const { return (long)nNotConverged.get(); }
 	long getDegenerate() const { return (long)nDegenerate.get(); }
+	long getSeparated() const { return (long)nSeparated.get(); }
 
 protected:
 	static ellipack::kernel::Ellipsoid<Real> kernelEllipsoid(const Shape* shape, const State& st, const Vector3r& shift);
 	// Common tail of every go(): count, decide whether an interaction exists, fill the ScGeom.
+	// keepHint: a candidate found apart keeps the separating normal for its next solve.
 	bool fill(const Result& r, Real radius1, Real radius2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
-	          const shared_ptr<Interaction>& c) const;
+	          const shared_ptr<Interaction>& c, bool keepHint = true) const;
 	// solver options of one call: an interaction requested with force=True gets the converged
 	// distance even when the bodies are apart (no early exit on separation)
 	const Options& callOptions(bool force) const { return force ? optForced : opt; }
-	// previous normal of a real interaction (from body 1 to body 2), for the warm start
+	// previous normal (from body 1 to body 2) of a real interaction, or the separating normal
+	// kept by a candidate found apart, for the warm start
 	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c);
 
 public:
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(EllipsoidIGeomFunctor,IGeomFunctor,"Common base of ellipack's ellipsoid :yref:`IGeomFunctor` classes: the accuracy setting of the minimum-distance contact solver and its outcome counters. The warm start of each solve is the interaction's previous :yref:`normal<ScGeom.normal>`.",
+	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(EllipsoidIGeomFunctor,IGeomFunctor,"Common base of ellipack's ellipsoid :yref:`IGeomFunctor` classes: the accuracy setting of the minimum-distance contact solver and its outcome counters. The warm start of each solve is the interaction's previous :yref:`normal<ScGeom.normal>`; a collider candidate found apart keeps its separating normal in a geom without phys (it stays non-real), so that while the pair stays apart each step costs two support evaluations instead of a cold solve.",
 		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset: ``'fast'`` (one warm-started Newton step per contact and step, ≤ 6 from a cold start; tolerance 1e-4), ``'balanced'`` (tolerance 1e-6 of the smaller semi-axis on the contact-point mismatch, ≤ 20 steps; depth error ~1e-12), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md."))
 		((Real,tolerance,-1,Attr::triggerPostLoad,"Convergence tolerance relative to the smaller semi-axis [-]; negative: the preset's."))
 		((int,maxIterations,-1,Attr::triggerPostLoad,"Newton steps allowed per solve; negative: the preset's.")),
@@ -72,6 +75,7 @@ public:
 		.add_property("nIterations",&EllipsoidIGeomFunctor::getIterations,"Total Newton iterations of those solves.")
 		.add_property("nNotConverged",&EllipsoidIGeomFunctor::getNotConverged,"Solves that stopped at the iteration cap (values bounded: distance is a lower bound).")
 		.add_property("nDegenerate",&EllipsoidIGeomFunctor::getDegenerate,"Solves with coincident centres or invalid input.")
+		.add_property("nSeparated",&EllipsoidIGeomFunctor::getSeparated,"Solves that proved the pair apart and stopped early (bounding spheres, centre line, or the separating normal kept from the candidate's previous solve).")
 		.def("resetCounters",&EllipsoidIGeomFunctor::resetCounters,"Set all counters to zero.")
 	);
 	// clang-format on
