@@ -46,7 +46,7 @@ if _ellipack.registeredClasses:
     _refresh_dispatchers(_yade.O.engines)
 
 from .bodies import ellipsoid, massProperties  # noqa: E402
-from ._ellipack import contact, overlap  # noqa: E402
+from ._ellipack import contact, overlap, timeStepLength  # noqa: E402
 from .engines import engines, criticalTimeStep, checkTimeStep  # noqa: E402
 
 #: names of ellipack's YADE classes (all present in yade.wrapper)
@@ -59,4 +59,4 @@ for _name in CLASSES:
 
 __version__ = _buildinfo.VERSION
 __all__ = list(CLASSES) + ['ellipsoid', 'massProperties', 'contact', 'overlap', 'engines',
-                        'criticalTimeStep', 'checkTimeStep']
+                        'criticalTimeStep', 'checkTimeStep', 'timeStepLength']

@@ -5,6 +5,7 @@ functors only for the shapes present, the collider's ``verletDist`` set for
 ellipsoids (YADE's automatic value looks at spheres only), the contact law told
 that bodies are not spherical, and YADE's aspherical rotation integration.
 """
+import functools
 import math
 
 from yade import wrapper as _w
@@ -113,6 +114,11 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     return [_w.ForceResetter(), collider, loop] + list(extra) + [newton]
 
 
+@functools.lru_cache(maxsize=4096)
+def _timeStepLength(semiAxes):
+    return _ellipack.timeStepLength(semiAxes)
+
+
 def _bodyCriticalTimeStep(b):
     """P-wave-like critical time step of one body [s]; None for bodies without one."""
     mat = b.mat
@@ -125,23 +131,20 @@ def _bodyCriticalTimeStep(b):
         return b.shape.radius / c               # = yade.utils.PWaveTimeStep for spheres
     if name != 'Ellipsoid':
         return None
-    s = sorted(b.shape.semiAxes)
-    volume, inertia = _ellipack.massProperties(b.shape.semiAxes, mat.density)
-    m, Imin = volume * mat.density, min(inertia)
-    # the stiffest contact (kn ~ E*h, h <= s_max) on the softest mode: translation plus the
-    # rotation an eccentric contact drives, |branch x normal| <= s_max - s_min
-    ecc = m * (s[2] - s[0]) ** 2 / Imin
-    return math.sqrt(volume / (s[2] * 4. / 3. * math.pi * (1. + ecc))) / c
+    return _timeStepLength(tuple(b.shape.semiAxes)) / c
 
 
 def criticalTimeStep(O=None):
     """Critical time step of a scene with ellipsoids and spheres [s], in the sense of
     ``yade.utils.PWaveTimeStep`` (which sees spheres only): the minimum over bodies of
-    L/sqrt(E/ρ), with L the radius for a sphere and, for an ellipsoid of semi-axes
-    s1 ≤ s2 ≤ s3, mass m and smallest principal inertia I,
-    L = sqrt(V / (4/3 π s3 (1 + m (s3 − s1)²/I))): equal to the radius in the sphere
-    limit, and accounting for the stiffer tip contacts and for the rotation that
-    eccentric contacts drive. Use a fraction of it (e.g. 0.3) as ``O.dt``."""
+    L/sqrt(E/ρ), with L the radius for a sphere and ``ellipack.timeStepLength(semiAxes)``
+    for an ellipsoid: L = sqrt(abc / q), q the largest value over the surface of
+    h (1 + m (x×n)ᵀ I⁻¹ (x×n)), where a contact at the surface point x with normal n has
+    the stiffness of its support distance h (the ScGeom radius) and drives translation
+    and rotation (generalised inverse mass 1/m + (x×n)ᵀI⁻¹(x×n)). Equal to the radius
+    for a sphere; 0.65 r_eq for a 2:1 prolate, 0.23 r_eq for a 20:1 needle (r_eq the
+    equivalent radius). Stability measured in doc/contacts.md. Use a fraction of it
+    (e.g. 0.3) as ``O.dt``."""
     O = O or _w.Omega()
     dts = [dt for dt in (_bodyCriticalTimeStep(b) for b in O.bodies if b is not None) if dt is not None]
     if not dts:

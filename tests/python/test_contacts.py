@@ -341,19 +341,83 @@ def test_counters_and_accuracy_setting(O):
         engines(verletDist=0)
 
 
+def test_candidate_apart_keeps_separating_normal_and_becomes_contact(O, tmp_path):
+    material(O)
+    s = (0.1, 0.03, 0.03)
+    qa, qb = Quaternion((0, 0, 1), 0.3), Quaternion((0, 1, 0), 0.2)
+    # bounding spheres overlap (centre distance 0.09 < 0.2), the bodies do not
+    O.bodies.append([ellipsoid((0, 0, 0), s, orientation=qa), ellipsoid((0, 0.09, 0), s, orientation=qb)])
+    O.engines = engines(gravity=(0, 0, 0))
+    O.dt = 1e-6
+    O.step()
+    g = [f for f in O.engines[2].geomDispatcher.functors if isinstance(f, Ig2_Ellipsoid_Ellipsoid_ScGeom)][0]
+    i = O.interactions[0, 1]
+    ref = ellipack.contact((0, 0, 0), qa, s, (0, 0.09, 0), qb, s, accuracy='exact')
+    assert ref['distance'] > 0
+    assert not i.isReal and i.phys is None
+    # the hint is the minimum-distance normal (the cold solve converged before proving separation,
+    # or stopped on a separating normal: either way g(n) > 0)
+    n = np.array(i.geom.normal)
+    assert abs(np.linalg.norm(n) - 1) < 1e-12 and n.dot([0, 1, 0]) > 0.5
+    assert g.nSolves == 1 and g.nSeparated == 1
+    its = g.nIterations
+    O.step()
+    assert g.nSolves == 2 and g.nSeparated == 2 and g.nIterations == its   # proven apart from the hint: 0 Newton steps
+    assert not O.interactions[0, 1].isReal and len([x for x in O.interactions if x.isReal]) == 0
+    # saved and reloaded with the hint
+    O.save(str(tmp_path / 'hint.yade'))
+    O.load(str(tmp_path / 'hint.yade'))
+    i = O.interactions[0, 1]
+    assert not i.isReal and list(i.geom.normal) == list(n)
+    # push body 1 into contact: the candidate becomes a real contact with the kernel's depth
+    O.bodies[1].state.pos = (0, 0.05, 0)
+    O.step()
+    i = O.interactions[0, 1]
+    ref = ellipack.contact(O.bodies[0].state.pos, O.bodies[0].state.ori, s, O.bodies[1].state.pos,
+                           O.bodies[1].state.ori, s, accuracy='exact')
+    assert ref['distance'] < 0 and i.isReal
+    assert i.geom.penetrationDepth == pytest.approx(ref['penetrationDepth'], rel=1e-6)
+    assert np.array(i.geom.normal) == pytest.approx(np.array(ref['normal']), abs=1e-6)
+
+
+def _brute_time_step_length(s, n=600):
+    """sqrt(abc / max q) over a grid of surface points (independent of the kernel's search over normals)."""
+    a, b, c = s
+    th, ph = np.meshgrid(np.linspace(0, np.pi / 2, n), np.linspace(0, np.pi / 2, n))
+    x = np.stack([a * np.sin(th) * np.cos(ph), b * np.sin(th) * np.sin(ph), c * np.cos(th)], -1).reshape(-1, 3)
+    nrm = x / np.array([a, b, c]) ** 2
+    nrm /= np.linalg.norm(nrm, axis=1)[:, None]
+    vol, _, inertia = ellipack.massProperties((a, b, c), 1.0)
+    t = np.cross(x, nrm)
+    q = (x * nrm).sum(1) * (1 + vol * (t ** 2 / np.array(inertia)).sum(1))
+    return math.sqrt(a * b * c / q.max())
+
+
 def test_critical_time_step_sphere_limit_and_elongated(O):
     material(O, young=1e8, density=2000)
     O.bodies.append([utils.sphere((0, 0, 0), 0.01), ellipsoid((1, 0, 0), (0.01, 0.01, 0.01))])
     assert criticalTimeStep() == pytest.approx(utils.PWaveTimeStep(), rel=1e-12)
+    c = math.sqrt(1e8 / 2000)
+    for s in [(0.2, 0.01, 0.01), (0.01, 0.2, 0.2), (0.02, 0.01, 0.01), (0.03, 0.02, 0.01)]:
+        O.reset()
+        material(O, young=1e8, density=2000)
+        O.bodies.append(ellipsoid((1, 0, 0), s))
+        L = criticalTimeStep() * c
+        # the grid's maximum is below the true one: L from the grid is an upper bound
+        assert L == pytest.approx(_brute_time_step_length(s), rel=2e-5)
+        assert L <= _brute_time_step_length(s) * (1 + 1e-12)
+        assert ellipack.timeStepLength(s) == pytest.approx(L, rel=1e-14)
+    # a 1:20 needle: about a quarter of the P-wave time of its equivalent sphere
+    req = (0.2 * 0.01 * 0.01) ** (1 / 3)
     O.reset()
     material(O, young=1e8, density=2000)
     O.bodies.append(ellipsoid((1, 0, 0), (0.2, 0.01, 0.01)))
-    # a 1:20 needle: far below the P-wave time of its equivalent sphere
-    req = (0.2 * 0.01 * 0.01) ** (1 / 3)
-    assert criticalTimeStep() < 0.2 * req / math.sqrt(1e8 / 2000)
+    assert 0.2 * req / c < criticalTimeStep() < 0.25 * req / c
     with pytest.raises(ValueError, match='dt'):
         O.dt = 10 * criticalTimeStep()
         ellipack.checkTimeStep()
+    with pytest.raises(ValueError, match='semiAxes'):
+        ellipack.timeStepLength((0.1, float('nan'), 0.1))
 
 
 def _threads_script(tmp_path):
