@@ -171,7 +171,9 @@ def default_window(snap: Snapshot, margin: Optional[float] = None, margin_diamet
     """Interior measurement window ``(lo, hi)`` away from walls and free top.
 
     The window is the container shrunk by ``margin`` (default
-    ``margin_diameters`` times the largest equivalent diameter) on every side;
+    ``margin_diameters`` times the mean equivalent diameter: with the largest one,
+    a mixture of sizes 1 : 5 in a container a few large grains wide has no
+    interior left) on every side;
     along the gravity axis its top is the top of the pack (highest grain
     extremity, if lower than the container top) minus the margin.  For a
     cylinder the lateral extent is the square inscribed in the shrunk circle
@@ -179,7 +181,7 @@ def default_window(snap: Snapshot, margin: Optional[float] = None, margin_diamet
     overall bounding box is shrunk the same way.
     """
     if margin is None:
-        margin = margin_diameters * float(np.max(equivalent_diameter(snap.semi_axes)))
+        margin = margin_diameters * float(np.mean(equivalent_diameter(snap.semi_axes)))
     glo, ghi = _grain_bounds(snap)
     c = snap.container
     if c is None:
@@ -202,7 +204,8 @@ def default_window(snap: Snapshot, margin: Optional[float] = None, margin_diamet
         lat = [a for a in range(3) if a != 2]
         lo[lat], hi[lat] = ctr - half, ctr + half
     if np.any(hi <= lo):
-        raise ValueError(f"empty default window lo={lo} hi={hi} (margin {margin})")
+        raise ValueError(f"empty default window lo={lo} hi={hi}: the margin {margin} m leaves no interior "
+                         "(pass a smaller margin or an explicit window)")
     return lo, hi
 
 
@@ -440,8 +443,8 @@ def find_rattlers(n_grains: int, pairs, min_contacts: int = 4, wall_counts=None)
         rattler |= new
 
 
-def coordination(snap: Snapshot, exclude_rattlers: bool = True, min_contacts: int = 4,
-                 walls: bool = False, window=None) -> dict:
+def coordination(snap: Snapshot, exclude_rattlers: bool = True, min_contacts: int = 2,
+                 walls: bool = True, window=None) -> dict:
     """Mean coordination number and contact-number distribution.
 
     * ``Z_all`` = 2 M / N: grain--grain contacts over all grains;
@@ -454,6 +457,12 @@ def coordination(snap: Snapshot, exclude_rattlers: bool = True, min_contacts: in
       Geotechnique 50(1) 43-53 (N0, N1: grains with 0 and 1 contacts);
     * ``Z`` is ``Z_nonrattler`` if ``exclude_rattlers`` else ``Z_all``
       (with walls counted if ``walls``).
+
+    Defaults (``min_contacts=2``, ``walls=True``): a frictional grain settled under
+    gravity needs at least two contacts to be held, and the container's walls and
+    floor hold grains as well as grains do. (The frictionless isostatic rule is
+    ``min_contacts=4, walls=False``; applied to a wall-supported frictional pack it
+    prunes the contact graph from the walls inwards and can leave no grain at all.)
 
     Grains near walls: their wall contacts are kept out of Z unless
     ``walls=True``.  With ``window`` (``(lo, hi)``, or ``'default'`` for

@@ -43,7 +43,7 @@ def run_job(study, params, mixture, container, targetHeight, layerThickness, out
     dmean = float(np.mean(analysis.equivalent_diameter(snap.semi_axes)))
     window = analysis.default_window(snap, margin=2 * dmean)
     phi = analysis.packing_fraction(snap, window)
-    co = analysis.coordination(snap, walls=True, min_contacts=2)   # frictional rattlers: < 2 contacts, walls count
+    co = analysis.coordination(snap)   # frictional rattlers: < 2 contacts, walls count (the defaults)
     oo = analysis.orientation_order(snap)
     s = np.sort(snap.semi_axes, axis=1)
     row = dict(params)

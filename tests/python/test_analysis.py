@@ -216,11 +216,15 @@ def test_sc_coordination_is_six_inside():
     M = 3 * n * n * (n - 1)
     co = A.coordination(snap, exclude_rattlers=False)
     assert co["Z_all"] == pytest.approx(2 * M / n ** 3)
-    # corner grains have 3 < 4 contacts: they are rattlers, and then their
-    # neighbours on the edges drop to 3, ... the whole SC cube erodes away
-    assert co["n_rattlers"] == n ** 3
+    # frictionless rule: corner grains have 3 < 4 contacts: they are rattlers, and then
+    # their neighbours on the edges drop to 3, ... the whole SC cube erodes away
+    co = A.coordination(snap, min_contacts=4, walls=False)
+    assert co["n_rattlers"] == n ** 3 and np.isnan(co["Z"])
     co = A.coordination(snap, min_contacts=3)
     assert co["n_rattlers"] == 0 and co["Z"] == pytest.approx(co["Z_all"])
+    # default (frictional) rule: >= 2 contacts, walls count: no rattler in the lattice
+    co = A.coordination(snap)
+    assert co["n_rattlers"] == 0 and co["min_contacts"] == 2 and co["walls_counted"]
 
 
 def test_fcc_coordination_is_twelve_inside():
@@ -245,19 +249,22 @@ def test_rattlers_removed_iteratively():
     assert r[7] == False and r[5] and r[6]  # noqa: E712
     snap = A.Snapshot(np.arange(9), np.zeros((9, 3)), np.ones((9, 3)), None,
                       contact_pairs=pairs, wall_contacts=[7, 7])
-    co = A.coordination(snap)
+    co = A.coordination(snap, min_contacts=4, walls=False)
     assert co["n_rattlers"] == 4
     assert co["Z_nonrattler"] == pytest.approx(4.0)          # the 5-clique
     assert co["Z_all"] == pytest.approx(2 * len(pairs) / 9)
     assert co["Z_with_walls"] == pytest.approx((2 * len(pairs) + 2) / 9)
-    co = A.coordination(snap, walls=True)
+    co = A.coordination(snap, min_contacts=4, walls=True)
     assert co["n_rattlers"] == 3                              # 7 rescued
+    # default frictional rule (>= 2 contacts, walls count): only the isolated grain 8
+    co_default = A.coordination(snap)
+    assert co_default["rattler_mask"].tolist() == [False] * 8 + [True]
     # 10 clique pairs + (7,1), (7,2), both ends counted, + 2 wall contacts
     assert co["Z_nonrattler"] == pytest.approx((2 * 12 + 2) / 6)
     k = np.bincount(np.array(pairs).ravel(), minlength=9)
     assert co["distribution"]["count"].sum() == 9
     n0, n1 = (k == 0).sum(), (k == 1).sum()
-    co = A.coordination(snap)
+    co = A.coordination(snap, walls=False)
     assert co["Z_mechanical"] == pytest.approx((k.sum() - n1) / (9 - n0 - n1))
 
 
