@@ -101,6 +101,24 @@ bool EllipsoidIGeomFunctor::fill(
 	return true;
 }
 
+bool EllipsoidIGeomFunctor::separates(
+        const Vector3r& n, const Vector3r& d, const Quaternionr& ori1, const Vector3r& s1, const Quaternionr& ori2, const Vector3r& s2) const
+{
+	// support distances h_i(n) = |S_i R_iᵀ n| (unit n): the plane through c1 + h1 n with normal
+	// n separates the bodies if c2 lies beyond it by more than h2
+	if (d.dot(n) > s1.cwiseProduct(ori1.conjugate() * n).norm() + s2.cwiseProduct(ori2.conjugate() * n).norm()) {
+		countSeparated();
+		return true;
+	}
+	return false;
+}
+
+void EllipsoidIGeomFunctor::countSeparated() const
+{
+	nSolves += 1;
+	nSeparated += 1;
+}
+
 // Reversed argument order: swap the interaction so that body 1 is the first type, as
 // YADE's own Ig2 functors for two different shapes do.
 #define ELLIPACK_IG2_GO_REVERSE(Klass)                                                                                                                 \
@@ -124,10 +142,16 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const auto e1 = kernelEllipsoid(cm1.get(), state1, Vector3r::Zero());
-	const auto e2 = kernelEllipsoid(cm2.get(), state2, shift2);
-	// bounding spheres apart: no contact (cheap rejection of the collider's candidates)
-	if (!c->isReal() && !force && (e2.c_W - e1.c_W).norm() > e1.s.maxCoeff() + e2.s.maxCoeff()) return false;
+	if (!c->isReal() && !force) {
+		// collider candidate: cheap rejections before any matrix is built
+		const Vector3r& s1 = static_cast<const Ellipsoid*>(cm1.get())->semiAxes;
+		const Vector3r& s2 = static_cast<const Ellipsoid*>(cm2.get())->semiAxes;
+		const Vector3r  d  = state2.pos + shift2 - state1.pos;
+		if (d.norm() > s1.maxCoeff() + s2.maxCoeff()) return false; // bounding spheres apart
+		if (c->geom && separates(c->geom->cast<ScGeom>().normal, d, state1.ori, s1, state2.ori, s2)) return false;
+	}
+	const auto     e1 = kernelEllipsoid(cm1.get(), state1, Vector3r::Zero());
+	const auto     e2 = kernelEllipsoid(cm2.get(), state2, shift2);
 	const Result r = kernel::contactEllipsoidEllipsoid(e1, e2, callOptions(force), warmNormal(c));
 	return fill(r, supportRadius(r.p1_W, e1.c_W, r.normal_W), supportRadius(r.p2_W, e2.c_W, r.normal_W), state1, state2, shift2, force, c);
 }
@@ -145,8 +169,19 @@ bool Ig2_Sphere_Ellipsoid_ScGeom::go(
         const shared_ptr<Interaction>& c)
 {
 	const Real radius = static_cast<const Sphere*>(cm1.get())->radius;
-	const auto e      = kernelEllipsoid(cm2.get(), state2, shift2);
-	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > radius + e.s.maxCoeff()) return false;
+	if (!c->isReal() && !force) {
+		const Vector3r& s2 = static_cast<const Ellipsoid*>(cm2.get())->semiAxes;
+		const Vector3r  d  = state2.pos + shift2 - state1.pos;
+		if (d.norm() > radius + s2.maxCoeff()) return false;
+		if (c->geom) {
+			const Vector3r& n = c->geom->cast<ScGeom>().normal;
+			if (d.dot(n) > radius + s2.cwiseProduct(state2.ori.conjugate() * n).norm()) {
+				countSeparated();
+				return false;
+			}
+		}
+	}
+	const auto e = kernelEllipsoid(cm2.get(), state2, shift2);
 	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, e, callOptions(force), warmNormal(c));
 	return fill(r, radius, supportRadius(r.p2_W, e.c_W, r.normal_W), state1, state2, shift2, force, c);
 }

@@ -57,6 +57,11 @@ protected:
 	// keepHint: a candidate found apart keeps the separating normal for its next solve.
 	bool fill(const Result& r, Real radius1, Real radius2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
 	          const shared_ptr<Interaction>& c, bool keepHint = true) const;
+	// Does the separating normal n kept by a candidate still separate it (d = c2 - c1)? Two
+	// quaternion rotations and norms, no matrix: counted as a solve ending Separated.
+	bool separates(const Vector3r& n, const Vector3r& d, const Quaternionr& ori1, const Vector3r& s1, const Quaternionr& ori2, const Vector3r& s2) const;
+	// count a solve proven apart without the kernel
+	void countSeparated() const;
 	// solver options of one call: an interaction requested with force=True gets the converged
 	// distance even when the bodies are apart (no early exit on separation)
 	const Options& callOptions(bool force) const { return force ? optForced : opt; }
