@@ -5,9 +5,13 @@ heterogeneous ellipsoids, each compared with volume-equivalent spheres.
   (b) three sizes 1 : 1.5 : 5 (d = 1.5, 2.25, 7.5 mm), prolate 1.5, oblate 1.5, prolate 1.5.
 
 Run with ``bash scripts/main.sh`` (builds first) or
-``/usr/bin/python3 scripts/main.py [--scale S] [--out DIR] [--cases a,b] [--no-spheres]``;
+``/usr/bin/python3 scripts/main.py [--scale S] [--out DIR] [--cases a,b] [--no-spheres] [--jobs N]``;
 ``--scale`` multiplies the container cross-section (grain count ~ scale).
-Outputs: ``out/main/<case>/`` (summary JSON + CSVs, PNGs, VTK) and
+The four deposits (two cases × ellipsoids/spheres) are independent YADE runs: they go
+to ``--jobs`` worker processes (default: the number of CPUs), one thread each, longest
+first, so that each run is deterministic (one thread: a fixed summation order) and both
+cores work. Each worker's log is ``<out>/<case>/<kind>/log.txt``.
+Outputs: ``out/main/<case>/<kind>/`` (summary JSON + CSVs, PNGs, VTK) and
 ``out/main/results.json``, ``out/main/results.md``.
 """
 import os
@@ -17,6 +21,8 @@ os.environ.setdefault('OMP_NUM_THREADS', '1')   # yade does this; plain python d
 import argparse
 import json
 import platform
+import subprocess
+import threading
 import time
 
 import numpy as np
@@ -32,17 +38,19 @@ mm = 1e-3
 
 
 def cases(scale):
-    side = 24 * mm * np.sqrt(scale)
+    """The two reference tests; at scale 1 about 2500 (a) and 2800 (b) grains, two layers each."""
+    side_a = 47 * mm * np.sqrt(scale)
+    side_b = 30 * mm * np.sqrt(scale)
     a = dict(title='(a) two sizes, ratio 2 (prolate 2 mm / oblate 4 mm)',
              mixture=Mixture([Family('d2_prolate2', 0.5, Fixed(2 * mm), Prolate(2.0)),
                               Family('d4_oblate2', 0.5, Fixed(4 * mm), Oblate(2.0))]),
-             container=Box((0, 0, 0), (side, side, 25 * mm)), targetHeight=14 * mm, layerThickness=7 * mm)
+             container=Box((0, 0, 0), (side_a, side_a, 25 * mm)), targetHeight=14 * mm, layerThickness=7 * mm)
     b = dict(title='(b) three sizes 1 : 1.5 : 5 (1.5, 2.25, 7.5 mm)',
              mixture=Mixture([Family('d1.5_prolate1.5', 0.35, Fixed(1.5 * mm), Prolate(1.5)),
                               Family('d2.25_oblate1.5', 0.35, Fixed(2.25 * mm), Oblate(1.5)),
                               Family('d7.5_prolate1.5', 0.30, Fixed(7.5 * mm), Prolate(1.5))]),
-             container=Box((0, 0, 0), (side * 0.85, side * 0.85, 30 * mm)), targetHeight=16 * mm,
-             layerThickness=16 * mm)
+             container=Box((0, 0, 0), (side_b, side_b, 36 * mm)), targetHeight=20 * mm,
+             layerThickness=10 * mm)
     return {'a': a, 'b': b}
 
 
@@ -50,11 +58,15 @@ VIBRATION = Vibration(Gamma=1.5, frequency=60., cycles=8, rampCycles=2, perLayer
 STABILITY = Stability()
 
 
-def per_step_cost(n=300):
-    """Wall time of one step of the packed scene at rest [s] (vibration off)."""
-    t = time.time()
-    O.run(n, True)
-    return (time.time() - t) / n
+def per_step_cost(n=1000, repeats=3):
+    """Wall time of one step of the packed scene at rest [s] (vibration off): median of
+    ``repeats`` runs of ``n`` steps."""
+    ts = []
+    for _ in range(repeats):
+        t = time.time()
+        O.run(n, True)
+        ts.append((time.time() - t) / n)
+    return float(np.median(ts))
 
 
 def run_case(key, c, spheres, outdir, seed):
@@ -67,16 +79,17 @@ def run_case(key, c, spheres, outdir, seed):
                   vibration=VIBRATION, stability=STABILITY, spheres=spheres,
                   progress=lambda s: print('  ' + s, flush=True))
     t_dep = time.time() - t0
+    # per-step cost of the packed scene at rest, before anything else runs in this process
+    cost = per_step_cost()
+    O.save(os.path.join(d, 'packing.yade.gz'))   # the final packing, for YADE scripts (O.load)
     snap = res.snapshot(O)
-    # measurement window: the container shrunk by 2 mean equivalent diameters (the default
-    # 2 x largest diameter leaves no window with the 7.5 mm grains of case b)
+    # measurement window: the container shrunk by 2 mean equivalent diameters (the default)
     dmean = float(np.mean(analysis.equivalent_diameter(snap.semi_axes)))
-    window = analysis.default_window(snap, margin=2 * dmean)
+    window = analysis.default_window(snap)
     summ = analysis.summary(snap, window=window)
     summ['window_margin_m'] = 2 * dmean
-    # rattlers: wall contacts count as constraints (without them the rattler pruning of
-    # analysis.coordination removes the whole wall-supported packing)
-    co = analysis.coordination(snap, walls=True, min_contacts=2)
+    # rattlers: fewer than 2 contacts, wall contacts counting (the defaults for frictional packs)
+    co = analysis.coordination(snap)
     summ['coordination'] = {k: v for k, v in co.items() if k not in ('rattler_mask', 'counts')}
     summ['deposit'] = res.info()
     analysis.write_json(summ, os.path.join(d, 'summary.json'))
@@ -102,7 +115,6 @@ def run_case(key, c, spheres, outdir, seed):
     except Exception as e:  # pictures must not lose the numbers
         print('  render_png failed: %s' % e, flush=True)
     t_all = time.time() - t0
-    cost = per_step_cost()
     row = {'case': key, 'kind': kind, 'n_grains': snap.n_grains, 'phi': summ['packing_fraction'],
            'void_ratio': summ['void_ratio'], 'Z': summ['coordination']['Z'],
            'Z_all': summ['coordination']['Z_all'], 'rattlers': summ['coordination']['rattler_fraction'],
@@ -112,7 +124,54 @@ def run_case(key, c, spheres, outdir, seed):
     print('  -> phi %.4f  e %.4f  Z %.3f  (%d grains, %d steps, %.1f s, %.3g ms/step)'
           % (row['phi'], row['void_ratio'], row['Z'], row['n_grains'], row['steps'], t_dep, 1e3 * cost),
           flush=True)
+    analysis.write_json(row, os.path.join(d, 'row.json'))
     return row
+
+
+def run_workers(tasks, args):
+    """Run each (case, spheres) task as ``main.py --worker`` in its own process, at most
+    ``args.jobs`` at a time; their output lines are echoed with a prefix. Returns the rows."""
+    # one thread per worker, also for numpy's BLAS and for the software OpenGL of the PNG
+    # rendering, so that two workers never compete for a core (and their timings mean something)
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1', MKL_NUM_THREADS='1', LP_NUM_THREADS='1')
+    pending, running, failed = list(tasks), [], []
+    lock = threading.Lock()
+
+    def echo(proc, tag, logpath):
+        with open(logpath, 'w') as log:
+            for line in proc.stdout:
+                log.write(line)
+                log.flush()
+                with lock:
+                    print('[%s] %s' % (tag, line.rstrip()), flush=True)
+
+    while pending or running:
+        while pending and len(running) < args.jobs:
+            key, spheres = pending.pop(0)
+            kind = 'spheres' if spheres else 'ellipsoids'
+            d = os.path.join(args.out, key, kind)
+            os.makedirs(d, exist_ok=True)
+            cmd = [sys.executable, os.path.abspath(__file__), '--worker', '--out', args.out, '--cases', key,
+                   '--scale', repr(args.scale), '--seed', str(args.seed)] + (['--spheres'] if spheres else [])
+            proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
+                                    stdin=subprocess.DEVNULL)
+            t = threading.Thread(target=echo, args=(proc, '%s %s' % (key, kind), os.path.join(d, 'log.txt')))
+            t.start()
+            running.append((proc, t, key, kind))
+        time.sleep(0.2)
+        for r in list(running):
+            if r[0].poll() is not None:
+                r[1].join()
+                running.remove(r)
+                if r[0].returncode != 0:
+                    failed.append('%s %s (exit %d)' % (r[2], r[3], r[0].returncode))
+    if failed:
+        raise SystemExit('main job: worker(s) failed: %s; see their log.txt' % ', '.join(failed))
+    rows = []
+    for key, spheres in tasks:
+        with open(os.path.join(args.out, key, 'spheres' if spheres else 'ellipsoids', 'row.json')) as fh:
+            rows.append(json.load(fh))
+    return rows
 
 
 def main(argv=None):
@@ -122,14 +181,28 @@ def main(argv=None):
     ap.add_argument('--cases', default='a,b')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--no-spheres', action='store_true')
+    ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
+                    help='worker processes (default: number of CPUs); 0: run everything in this process')
+    ap.add_argument('--worker', action='store_true', help=argparse.SUPPRESS)
+    ap.add_argument('--spheres', action='store_true', help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
-    os.makedirs(args.out, exist_ok=True)
-    t0 = time.time()
-    rows = []
     cs = cases(args.scale)
-    for key in args.cases.split(','):
-        for spheres in ((False,) if args.no_spheres else (False, True)):
-            rows.append(run_case(key, cs[key], spheres, args.out, args.seed))
+    keys = args.cases.split(',')
+    unknown = [k for k in keys if k not in cs]
+    if unknown:
+        ap.error('unknown case(s) %s (known: %s)' % (', '.join(unknown), ', '.join(sorted(cs))))
+    if args.jobs < 0:
+        ap.error('--jobs must be >= 0')
+    os.makedirs(args.out, exist_ok=True)
+    if args.worker:
+        return [run_case(keys[0], cs[keys[0]], args.spheres, args.out, args.seed)]
+    t0 = time.time()
+    # longest first: all ellipsoid runs before the (cheaper) sphere runs
+    tasks = [(k, False) for k in keys] + ([] if args.no_spheres else [(k, True) for k in keys])
+    if args.jobs == 0:
+        rows = [run_case(k, cs[k], sph, args.out, args.seed) for k, sph in tasks]
+    else:
+        rows = run_workers(tasks, args)
     total = time.time() - t0
     hdr = '| case | grains | kind | phi | void ratio | Z | Z (all) | steps | wall time [s] | ms/step |'
     lines = [hdr, '|' + '---|' * 10]
@@ -138,7 +211,7 @@ def main(argv=None):
                      % (r['case'], r['n_grains'], r['kind'], r['phi'], r['void_ratio'], r['Z'], r['Z_all'],
                         r['steps'], r['wall_deposit_s'], 1e3 * r['step_cost_s']))
     ratios = {}
-    for key in args.cases.split(','):
+    for key in keys:
         e = [r for r in rows if r['case'] == key and r['kind'] == 'ellipsoids']
         s = [r for r in rows if r['case'] == key and r['kind'] == 'spheres']
         if e and s:
@@ -152,12 +225,12 @@ def main(argv=None):
     print('total wall time %.1f s' % total)
     meta = {'date': time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()), 'machine': platform.node(),
             'cpus': os.cpu_count(), 'OMP_NUM_THREADS': os.environ.get('OMP_NUM_THREADS'),
-            'scale': args.scale, 'seed': args.seed, 'total_wall_s': total,
+            'scale': args.scale, 'seed': args.seed, 'jobs': args.jobs, 'total_wall_s': total,
             'vibration': VIBRATION.__dict__, 'stability': STABILITY.__dict__}
     analysis.write_json({'meta': meta, 'rows': rows, 'ratios': ratios}, os.path.join(args.out, 'results.json'))
     with open(os.path.join(args.out, 'results.md'), 'w') as fh:
-        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, scale %g, seed %d, total %.1f s\n\n%s\n\n'
-                 % (meta['date'], meta['machine'], meta['cpus'], args.scale, args.seed, total, table))
+        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, scale %g, seed %d, total %.1f s\n\n%s\n\n'
+                 % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.scale, args.seed, total, table))
         for k, v in ratios.items():
             fh.write('* case %s: per-step cost ellipsoids/spheres %.2f, deposition wall-time ratio %.2f\n'
                      % (k, v['step_cost_ratio'], v['wall_time_ratio']))
