@@ -1,6 +1,8 @@
 """Cost per step of a 1000-grain ellipsoid deposition against the same scene with
 volume-equivalent YADE spheres, measured in one run (medians of repeated runs), and the
-share of time in the ellipsoid functors (O.timingEnabled).
+share of time in the ellipsoid functors (O.timingEnabled). A third scene, the ellipsoids
+with bounding-sphere boxes (``engines(tightBounds=False)``), shows what the tight boxes
+guarded by ``EllipsoidBoundGuard`` save.
 
     /usr/bin/python3 scripts/bench_contacts.py [--grains 1000] [--steps 2000] [--repeats 3]
 """
@@ -35,13 +37,13 @@ def build(kind, n, seed=1):
                 if k == n:
                     break
                 p = ((ix + 0.5) * pitch, (iy + 0.5) * pitch, (iz + 0.5) * pitch)
-                if kind == 'ellipsoid':
+                if kind != 'sphere':
                     q = rng.normal(size=4)
                     O.bodies.append(ellipsoid(p, s, orientation=Quaternion(*(q / np.linalg.norm(q)))))
                 else:
                     O.bodies.append(utils.sphere(p, req, color=(0.2, 0.4, 0.8)))
                 k += 1
-    O.engines = engines(damping=0.3, verletDist=0.25 * req)
+    O.engines = engines(damping=0.3, verletDist=0.25 * req, tightBounds=kind != 'ellipsoid-sphere-boxes')
     return s, req
 
 
@@ -56,35 +58,42 @@ def main():
     # one time step for both scenes: the ellipsoids' (the smaller)
     build('ellipsoid', a.grains)
     dt = 0.3 * criticalTimeStep()
-    res = {'ellipsoid': [], 'sphere': []}
+    kinds = ('ellipsoid', 'ellipsoid-sphere-boxes', 'sphere')
+    res = {k: [] for k in kinds}
     share = {}
     for r in range(a.repeats):
-        for kind in ('ellipsoid', 'sphere'):
+        for kind in kinds:
             build(kind, a.grains)
             O.dt = dt
             O.run(a.warmup, True)           # grains falling onto each other: contacts exist
             O.timingEnabled = r == 0
-            for f in O.engines[2].geomDispatcher.functors:
+            loop = next(e for e in O.engines if e.__class__.__name__ == 'InteractionLoop')
+            for f in loop.geomDispatcher.functors:
                 if hasattr(f, 'resetCounters'):
                     f.resetCounters()
             t = time.perf_counter()
+            coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+            runs0 = coll.numAction
             O.run(a.steps, True)
             res[kind].append((time.perf_counter() - t) / a.steps)
             if O.timingEnabled:
                 # YADE 2023.02a times engines, not functors: the InteractionLoop share holds
                 # the Ig2 functors (plus Ip2 and the law, identical in both scenes)
                 tot = sum(e.execTime for e in O.engines)
-                ig2 = [f for f in O.engines[2].geomDispatcher.functors if hasattr(f, 'nSolves')]
+                ig2 = [f for f in loop.geomDispatcher.functors if hasattr(f, 'nSolves')]
                 share[kind] = {
                     'engineShare': {(e.label or e.__class__.__name__): e.execTime / tot for e in O.engines},
                     'realContactsPerGrain': 2 * sum(1 for i in O.interactions if i.isReal) / a.grains,
+                    'candidatesPerGrain': 2 * len(O.interactions) / a.grains,
+                    'colliderRunsPerStep': (coll.numAction - runs0) / a.steps,
                     'ellipsoidSolvesPerStep': sum(f.nSolves for f in ig2) / a.steps,
                     'iterationsPerSolve': sum(f.nIterations for f in ig2) / max(1, sum(f.nSolves for f in ig2)),
                     'notConverged': sum(f.nNotConverged for f in ig2)}
                 O.timingEnabled = False
     med = {k: float(np.median(v)) for k, v in res.items()}
     out = {'grains': a.grains, 'steps': a.steps, 'dt': dt, 'threads': int(__import__('os').environ.get('OMP_NUM_THREADS', 0) or 0),
-           'secondsPerStep': med, 'ratio': med['ellipsoid'] / med['sphere'], 'all': res, 'timing': share}
+           'secondsPerStep': med, 'ratio': med['ellipsoid'] / med['sphere'],
+           'ratioSphereBoxes': med['ellipsoid-sphere-boxes'] / med['sphere'], 'all': res, 'timing': share}
     print(json.dumps(out, indent=1))
     if a.out:
         with open(a.out, 'w') as f:

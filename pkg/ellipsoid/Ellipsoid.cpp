@@ -11,7 +11,7 @@
 
 namespace yade {
 
-YADE_PLUGIN((Ellipsoid)(Bo1_Ellipsoid_Aabb));
+YADE_PLUGIN((Ellipsoid)(Bo1_Ellipsoid_Aabb)(EllipsoidBoundGuard));
 
 void Ellipsoid::checkSemiAxes(const Vector3r& s)
 {
@@ -60,6 +60,25 @@ void Ellipsoid::pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::py
 	return ret;
 }
 
+namespace {
+	// Centre and half-extents of the ellipsoid's exact box in the collider's frame
+	// (unsheared in periodic cells, world otherwise). One out-of-line function for the
+	// bound functor and the guard, so that both compute bitwise the same box.
+	__attribute__((noinline)) void tightBox(
+	        const Scene* scene, const Vector3r& semiAxes, const Vector3r& pos, const Quaternionr& ori, Vector3r& c, Vector3r& half)
+	{
+		if (!scene->isPeriodic) {
+			c    = pos;
+			half = ellipack::kernel::aabbHalfExtents(ellipack::kernel::Ellipsoid<Real> { pos, ori.toRotationMatrix(), semiAxes });
+			return;
+		}
+		// the kernel's formula holds for any linear map of the ellipsoid, shear included
+		c    = scene->cell->unshearPt(pos);
+		half = ellipack::kernel::aabbHalfExtents(
+		        ellipack::kernel::Ellipsoid<Real> { c, scene->cell->getUnshearTrsf() * ori.toRotationMatrix(), semiAxes });
+	}
+}
+
 void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, const Se3r& se3, const Body* b)
 {
 	const Ellipsoid* e = static_cast<const Ellipsoid*>(cm.get());
@@ -85,25 +104,43 @@ void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, 
 		        || (b && b->state && b->state->vel == Vector3r::Zero() && b->state->angVel != Vector3r::Zero());
 	}
 
-	// Collider coordinates: unsheared frame in periodic cells, world otherwise.
-	Matrix3r M = Matrix3r::Identity();
-	Vector3r c = se3.position;
-	if (scene->isPeriodic) {
-		M = scene->cell->getUnshearTrsf();
-		c = scene->cell->unshearPt(se3.position);
-	}
-	// Half-extents of the (linearly mapped) ellipsoid or of its bounding sphere.
-	Vector3r half;
+	Vector3r c, half;
 	if (rotationInvariant) {
+		// box of the bounding sphere (of the linearly mapped sphere in periodic cells)
+		Matrix3r M = Matrix3r::Identity();
+		c          = se3.position;
+		if (scene->isPeriodic) {
+			M = scene->cell->getUnshearTrsf();
+			c = scene->cell->unshearPt(se3.position);
+		}
 		half = M.rowwise().norm() * e->semiAxes.maxCoeff();
 	} else {
-		// the kernel's formula holds for any linear map of the ellipsoid, shear included
-		const ellipack::kernel::Ellipsoid<Real> mapped { c, M * se3.orientation.toRotationMatrix(), e->semiAxes };
-		half = ellipack::kernel::aabbHalfExtents(mapped);
+		tightBox(scene, e->semiAxes, se3.position, se3.orientation, c, half);
 	}
 	half *= scale;
 	aabb->min = c - half;
 	aabb->max = c + half;
+}
+
+void EllipsoidBoundGuard::action()
+{
+	if (scene->doSort) return; // the collider runs in this step anyway
+	const int ellipsoidIndex = Ellipsoid::getClassIndexStatic();
+	for (const auto& b : *scene->bodies) {
+		if (!b || !b->bound || !b->shape || b->shape->getClassIndex() != ellipsoidIndex) continue;
+		const Ellipsoid* e = static_cast<const Ellipsoid*>(b->shape.get());
+		Vector3r         c, half;
+		tightBox(scene, e->semiAxes, b->state->pos, b->state->ori, c, half);
+		const Bound& bv = *b->bound;
+		// the same expressions as the bound's corners (before its sweep): an unmoved grain
+		// passes bitwise; NaN corners (a reloaded scene) fail the test and re-run the collider
+		const bool inside = ((c - half).array() >= bv.min.array()).all() && ((c + half).array() <= bv.max.array()).all();
+		if (!inside) {
+			scene->doSort = true;
+			++nTriggered;
+			return;
+		}
+	}
 }
 
 } // namespace yade

@@ -3,6 +3,7 @@
 
 #include <core/Aabb.hpp>
 #include <core/Dispatching.hpp>
+#include <core/GlobalEngine.hpp>
 #include <core/Shape.hpp>
 
 namespace yade {
@@ -43,7 +44,9 @@ REGISTER_SERIALIZABLE(Ellipsoid);
  * InsertionSortCollider re-runs only when a body *translates* more than its
  * sweep length; rotation is invisible to that trigger. So whenever the box is
  * enlarged by a sweep (collider with verletDist>0), this functor returns the box
- * of the bounding sphere, which no rotation can outgrow.
+ * of the bounding sphere, which no rotation can outgrow (rotationSafe, the default
+ * when used alone), or the tight box when an EllipsoidBoundGuard re-runs the
+ * collider as soon as a grain leaves it (rotationSafe=false, ellipack.engines()).
  */
 class Bo1_Ellipsoid_Aabb : public BoundFunctor {
 public:
@@ -52,10 +55,30 @@ public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS(Bo1_Ellipsoid_Aabb,BoundFunctor,"Functor creating :yref:`Aabb` from :yref:`Ellipsoid`: the exact tight box of the rotated ellipsoid, :math:`h_i=\\sqrt{\\sum_j (R_{ij}s_j)^2}`, or the box of the bounding sphere (radius :math:`\\max_j s_j`) when the bound is swept (collider :yref:`verletDist<InsertionSortCollider.verletDist>` > 0), on the first bounding of a body, and for a body spinning with zero linear velocity, because the collider's re-run trigger does not see rotation. In periodic cells the box is computed in the unsheared frame of the collider.",
 		((Real,aabbEnlargeFactor,((void)"deactivated",-1),,"Relative enlargement of the bounding box; deactivated if negative (as :yref:`Bo1_Sphere_Aabb.aabbEnlargeFactor`)."))
-		((bool,rotationSafe,true,,"Use the bounding-sphere box whenever the bound is swept (see class doc). Setting it to false gives tight boxes always, which can miss contacts of fast-rotating elongated grains when verletDist>0."))
+		((bool,rotationSafe,true,,"Use the bounding-sphere box whenever the bound is swept (see class doc). Setting it to false gives tight boxes always, which can miss contacts of fast-rotating elongated grains when verletDist>0 unless an :yref:`EllipsoidBoundGuard` runs before the collider (as in ``ellipack.engines()``)."))
 	);
 	// clang-format on
 };
 REGISTER_SERIALIZABLE(Bo1_Ellipsoid_Aabb);
+
+/*! Triggers the collider when an ellipsoid's exact box leaves its bound.
+ *
+ * With it, Bo1_Ellipsoid_Aabb can give tight boxes (rotationSafe=false) under a
+ * swept collider: the collider's own trigger sees translation only, this engine
+ * sees rotation too. The test is exact (the current tight box inside the stored
+ * bound, which includes the sweep), so no overlap can go unseen; it costs one
+ * box per ellipsoid and step, against about 3 x fewer collider candidates
+ * (doc/contacts.md). Place it before the collider (ellipack.engines() does).
+ */
+class EllipsoidBoundGuard : public GlobalEngine {
+public:
+	void action() override;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS(EllipsoidBoundGuard,GlobalEngine,"Lets :yref:`Bo1_Ellipsoid_Aabb` use tight boxes (:yref:`rotationSafe<Bo1_Ellipsoid_Aabb.rotationSafe>` = False) with a swept collider (:yref:`verletDist<InsertionSortCollider.verletDist>` > 0) without missing contacts (ellipack). The collider re-runs when a body has *translated* more than its sweep; a rotating elongated grain can leave a tight box without translating. Each step, before the collider, this engine checks that every bounded ellipsoid's exact box at its current position and orientation lies inside its stored bound, and if one does not, makes the collider run in this step (``Scene.doSort``). ``ellipack.engines()`` puts it before the collider and sets rotationSafe=False whenever the scene has ellipsoids.",
+		((long,nTriggered,0,Attr::readonly,"Steps in which this engine made the collider run (an ellipsoid's exact box had left its bound)."))
+	);
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(EllipsoidBoundGuard);
 
 } // namespace yade

@@ -53,7 +53,7 @@ from .engines import engines, criticalTimeStep, checkTimeStep  # noqa: E402
 CLASSES = tuple(sorted(n for n in ('Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'EllipsoidIGeomFunctor',
                                    'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom',
                                    'Ig2_Wall_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom',
-                                   'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine') if hasattr(_wrapper, n)))
+                                   'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine', 'EllipsoidBoundGuard') if hasattr(_wrapper, n)))
 for _name in CLASSES:
     globals()[_name] = getattr(_wrapper, _name)
 

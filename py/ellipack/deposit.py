@@ -717,7 +717,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     def save_checkpoint(k):
         os.makedirs(checkpointDir, exist_ok=True)
         fn = os.path.join(checkpointDir, 'layer_%03d.yade.gz' % k)
-        O.engines = O.engines[:3] + O.engines[-1:]   # no vibration engine in checkpoints
+        O.engines = [e for e in O.engines if not isinstance(e, ellipack.VibrationEngine)]   # none in checkpoints
         O.save(fn)
         st = {'file': fn, 'layer': k, 'rng': rng.bit_generator.state, 'rngPlace': prng.bit_generator.state, 'bodiesByFamily': byFam,
               'volumes': vol_f, 'containerIds': cont_ids, 'layers': layers, 'steps': steps,

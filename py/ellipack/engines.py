@@ -61,7 +61,7 @@ def _min_equivalent_radius(O):
 
 
 def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
-            verletDist=None, extra=(), label=True):
+            verletDist=None, extra=(), label=True, tightBounds=True):
     """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
 
     :param shapes: shape class names present (default: those of ``O.bodies``)
@@ -71,7 +71,14 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     :param verletDist: collider sweep distance [m]; default 0.25 × the smallest
         equivalent radius (abc)^(1/3) of the grains
     :param extra: engines inserted before NewtonIntegrator (e.g. a VibrationEngine)
-    :return: [ForceResetter, InsertionSortCollider, InteractionLoop, *extra, NewtonIntegrator]
+    :param tightBounds: with ellipsoids, give them tight boxes (``Bo1_Ellipsoid_Aabb.rotationSafe
+        = False``) guarded by an ``EllipsoidBoundGuard`` that re-runs the collider when a
+        rotating grain leaves its box (default); False: bounding-sphere boxes whenever the
+        bound is swept (about 3 × more collider candidates, no guard). Both miss no contact.
+    :return: [ForceResetter, InsertionSortCollider, InteractionLoop, *extra, NewtonIntegrator],
+        with an ``EllipsoidBoundGuard`` before the collider when ellipsoids are present and
+        ``tightBounds``; the collider, loop and integrator are labelled ``collider``,
+        ``interactionLoop``, ``newton`` (``label=True``) — use the labels, not indices
     """
     O = O or _w.Omega()
     if law not in LAWS:
@@ -111,7 +118,13 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     loop = _w.InteractionLoop(geoms, [getattr(_w, ip2)()], [lawFunctor])
     if label:
         collider.label, loop.label, newton.label = 'collider', 'interactionLoop', 'newton'
-    return [_w.ForceResetter(), collider, loop] + list(extra) + [newton]
+    guard = []
+    if 'Ellipsoid' in shapes and tightBounds:
+        for b in bounds:
+            if isinstance(b, _w.Bo1_Ellipsoid_Aabb):
+                b.rotationSafe = False
+        guard = [_w.EllipsoidBoundGuard(label='boundGuard' if label else '')]
+    return [_w.ForceResetter()] + guard + [collider, loop] + list(extra) + [newton]
 
 
 @functools.lru_cache(maxsize=4096)

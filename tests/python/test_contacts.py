@@ -19,6 +19,11 @@ from yade.wrapper import (FrictMat, ForceResetter, InsertionSortCollider, Intera
 SEED = 4242
 
 
+def engine(O, cls):
+    """The first engine of class ``cls`` (engine lists with ellipsoids start with a guard)."""
+    return next(e for e in O.engines if isinstance(e, cls))
+
+
 def rot(q):
     m = q.toRotationMatrix()
     return np.array([[m[i, j] for j in range(3)] for i in range(3)])
@@ -118,7 +123,7 @@ SPHERE_LIMIT_SCRIPT = textwrap.dedent('''
         shapes = {'Box', 'Sphere'} if mode == 'sphere' else {'Box', 'Ellipsoid'}
         O.engines = engines(shapes=shapes, damping=0.4, verletDist=0.25 * r)
         if mode == 'sphere':   # same kinematics as the ellipsoid functors: no ratcheting correction
-            for f in O.engines[2].geomDispatcher.functors:
+            for f in [e for e in O.engines if type(e).__name__ == 'InteractionLoop'][0].geomDispatcher.functors:
                 f.avoidGranularRatcheting = False
         O.dt = 1e-4
         grains = [b for b in O.bodies if b.dynamic]
@@ -301,7 +306,7 @@ def test_spinning_needles_contacts_found_with_full_engine_list(O):
         overlapping += was_overlapping
     assert overlapping > 20
     assert missed == 0
-    assert O.engines[1].numAction < 500
+    assert engine(O, InsertionSortCollider).numAction < 500
 
 
 # robustness and bookkeeping ----------------------------------------------------------------
@@ -310,7 +315,7 @@ def test_missing_functor_behaves_as_in_yade(O):
     O.bodies.append(utils.box((0, 0, 0), (0.5, 0.5, 0.05), fixed=True))
     O.bodies.append(ellipsoid((0, 0, 0.07), (0.05, 0.03, 0.03)))
     O.engines = engines(shapes={'Ellipsoid'}) 
-    O.engines[1].boundDispatcher.functors = [Bo1_Ellipsoid_Aabb(), Bo1_Box_Aabb()]
+    engine(O, InsertionSortCollider).boundDispatcher.functors = [Bo1_Ellipsoid_Aabb(), Bo1_Box_Aabb()]
     O.dt = 1e-5
     O.run(100, True)    # no Ig2 for (Box, Ellipsoid): YADE keeps going, nothing real
     assert not [i for i in O.interactions if i.isReal]
@@ -330,7 +335,7 @@ def test_counters_and_accuracy_setting(O):
     O.engines = engines(gravity=(0, 0, 0))
     O.dt = 1e-5
     O.run(10, True)
-    g = O.engines[2].geomDispatcher.functors[0]
+    g = engine(O, InteractionLoop).geomDispatcher.functors[0]
     assert O.interactions[0, 1].isReal
     assert g.nSolves >= 10 and g.nIterations >= g.nSolves and g.nNotConverged == 0
     g.resetCounters()
@@ -350,7 +355,7 @@ def test_candidate_apart_keeps_separating_normal_and_becomes_contact(O, tmp_path
     O.engines = engines(gravity=(0, 0, 0))
     O.dt = 1e-6
     O.step()
-    g = [f for f in O.engines[2].geomDispatcher.functors if isinstance(f, Ig2_Ellipsoid_Ellipsoid_ScGeom)][0]
+    g = [f for f in engine(O, InteractionLoop).geomDispatcher.functors if isinstance(f, Ig2_Ellipsoid_Ellipsoid_ScGeom)][0]
     i = O.interactions[0, 1]
     ref = ellipack.contact((0, 0, 0), qa, s, (0, 0.09, 0), qb, s, accuracy='exact')
     assert ref['distance'] > 0

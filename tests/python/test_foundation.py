@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import ellipack
-from ellipack import ellipsoid, Ellipsoid, Bo1_Ellipsoid_Aabb
+from ellipack import ellipsoid, Ellipsoid, Bo1_Ellipsoid_Aabb, EllipsoidBoundGuard
 from yade import system
 from yade.minieigenHP import Quaternion, Vector3
 from yade.wrapper import (FrictMat, ForceResetter, InsertionSortCollider, NewtonIntegrator,
@@ -39,7 +39,7 @@ def test_classes_registered_in_yade():
     assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'EllipsoidIGeomFunctor',
                                      'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom',
                                      'Ig2_Wall_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom',
-                                     'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine'}
+                                     'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine', 'EllipsoidBoundGuard'}
 
 
 def test_import_in_fresh_process_twice_and_star():
@@ -200,26 +200,33 @@ def _needle_overlap(b1, b2, n=400):
     return bool((((q / s2) ** 2).sum(axis=1) < 1).any())
 
 
-def _spinning_needles(O, rotationSafe):
+def _spinning_needles(O, rotationSafe, guard=False, drift=0.01):
     """Two needles 1.5 apart, tips sweeping through each other's reach; slow common
-    drift so the collider (verletDist>0) is not re-run every step."""
+    drift so the collider (verletDist>0) is not re-run every step (none: spinning in
+    place). With ``guard`` an EllipsoidBoundGuard runs before the collider."""
     needles = [ellipsoid((0, 0, 0), (1, 0.05, 0.05), orientation=Quaternion((0, 0, 1), math.pi / 2)),
                ellipsoid((1.5, 0, 0), (1, 0.05, 0.05), orientation=Quaternion((0, 0, 1), math.pi / 2))]
     _bound_scene(O, needles, verletDist=0.05, rotationSafe=rotationSafe)
+    collider = O.engines[1]
+    if guard:
+        O.engines = O.engines[:1] + [EllipsoidBoundGuard()] + O.engines[1:]
     O.engines[-1].gravity = (0, 0, 0)
     O.dt = 1e-4
     for i, b in enumerate(O.bodies):
-        b.state.vel = (0, 0, 0.01)
+        b.state.vel = (0, 0, drift)
         w = 2 * math.pi * 50 * (1 if i == 0 else -1)   # 50 rev/s: 1.8° per step
         b.state.angMom = Vector3(0, 0, b.state.inertia[2] * w)
+    # positions that overlap after a step are what the next step's collider and
+    # InteractionLoop see: the pair must be a collider candidate after that next step
     missed = overlapping = 0
+    was_overlapping = False
     for step in range(600):
         O.step()
-        if _needle_overlap(O.bodies[0], O.bodies[1]) or _needle_overlap(O.bodies[1], O.bodies[0]):
-            overlapping += 1
-            if not O.interactions.has(0, 1):
-                missed += 1
-    return overlapping, missed, O.engines[1].numAction
+        if was_overlapping and not O.interactions.has(0, 1):
+            missed += 1
+        was_overlapping = _needle_overlap(O.bodies[0], O.bodies[1]) or _needle_overlap(O.bodies[1], O.bodies[0])
+        overlapping += was_overlapping
+    return overlapping, missed, collider.numAction
 
 
 def test_spinning_needles_never_miss_a_contact(O):
@@ -233,6 +240,42 @@ def test_spinning_needles_tight_boxes_would_miss(O):
     # the same scene with tight boxes misses contacts: what rotationSafe protects against
     overlapping, missed, _ = _spinning_needles(O, rotationSafe=False)
     assert overlapping > 20 and missed > 0
+
+
+@pytest.mark.parametrize('drift', [0.01, 0.0])
+def test_spinning_needles_tight_boxes_with_guard_never_miss(O, drift):
+    # tight boxes are safe when the guard re-runs the collider as a box is left, also for
+    # grains spinning in place (no translation at all for the collider's own trigger)
+    overlapping, missed, collider_runs = _spinning_needles(O, rotationSafe=False, guard=True, drift=drift)
+    guard = O.engines[1]
+    assert overlapping > 20 and missed == 0
+    assert guard.nTriggered > 0 and collider_runs >= guard.nTriggered
+
+
+def test_guard_leaves_resting_tight_boxes_alone_and_cuts_candidates(O):
+    # a grain that neither moves nor turns keeps its tight box: no collider run forced
+    # (the guard's box is bitwise the bound's); near-touching elongated grains at a
+    # 45-degree angle have overlapping sphere boxes but disjoint tight ones
+    rng = np.random.default_rng(RNG_SEED + 5)
+    counts = {}
+    for safe in (True, False):
+        O.reset()
+        bodies = []
+        for i in range(6):
+            for j in range(6):
+                q = Quaternion((0, 0, 1), math.pi / 4 + 0.1 * rng.uniform(-1, 1))
+                bodies.append(ellipsoid((1.2 * i, 1.2 * j, 0), (0.8, 0.15, 0.15), orientation=q))
+        _bound_scene(O, bodies, verletDist=0.02, rotationSafe=safe)
+        O.engines = O.engines[:1] + [EllipsoidBoundGuard()] + O.engines[1:]
+        O.engines[-1].gravity = (0, 0, 0)
+        for b in O.bodies:
+            b.state.vel = (1e-4, 0, 0)              # a swept bound, slow drift, no rotation
+        for _ in range(50):
+            O.step()
+        counts[safe] = len(O.interactions)
+        assert O.engines[1].nTriggered == 0
+        assert not [i for i in O.interactions if i.isReal]
+    assert counts[False] < counts[True] / 2
 
 
 # --- free rigid-body rotation --------------------------------------------------------------
