@@ -28,12 +28,17 @@ print('%d rows -> %s' % (len(rows), path))
 ar = [r for r in rows if r['study'] == 'aspect_ratio']
 if ar:
     # x: longest/shortest axis of the nominal spheroid (for the spheres too: their ellipsoid
-    # counterpart); one series each for prolate, oblate and the equivalent spheres
-    def series(r):
+    # counterpart); the spheres of a prolate and of an oblate run share x: one series each, so that the
+    # line does not zigzag between them; the ratio-1 spheres start both series
+    pr = []
+    for r in ar:
+        x = max(r['ratio'], 1 / r['ratio'])
         if r['kind'] == 'sphere':
-            return 'equivalent spheres'
-        return 'prolate' if r['ratio'] > 1 else ('oblate' if r['ratio'] < 1 else 'sphere (ellipsoid code)')
-    pr = [dict(r, kind=series(r), x=max(r['ratio'], 1 / r['ratio'])) for r in ar]
+            shapes = ['prolate', 'oblate'] if r['ratio'] == 1 else ['prolate' if r['ratio'] > 1 else 'oblate']
+            pr += [dict(r, kind='equivalent spheres of %s' % sh, x=x) for sh in shapes]
+        else:
+            kind = 'prolate' if r['ratio'] > 1 else ('oblate' if r['ratio'] < 1 else 'sphere (ellipsoid code)')
+            pr.append(dict(r, kind=kind, x=x))
     plots.plot_phi_vs_aspect_ratio(pr, os.path.join(outdir, 'phi_vs_aspect_ratio.png'), x='x',
                                    title='Packing fraction against aspect ratio')
 vr = [r for r in rows if r['study'] == 'volume_ratio']

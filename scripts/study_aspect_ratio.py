@@ -1,6 +1,8 @@
 """yade-batch study: packing fraction against aspect ratio (monodisperse spheroids,
 volume-equivalent d = 3 mm; ratio = polar/equatorial semi-axis, < 1 oblate, > 1 prolate),
-each also with the equivalent spheres (spheres=1).
+each also with the equivalent spheres (spheres=1). Box 30 × 30 mm (10 d), targetHeight
+20 mm in two layers (~770 grains): the measurement window (2 d from the walls and the
+free top) is then 6 d wide and ~3 d high.
 
   yade-batch scripts/study_aspect_ratio.table scripts/study_aspect_ratio.py
   /usr/bin/python3 scripts/study_aspect_ratio.py            # one job with the defaults
@@ -13,7 +15,7 @@ from yade import utils
 from ellipack.deposit import Box, Family, Fixed, Mixture, Spheroid, Vibration
 from ellipack.studies import run_job
 
-utils.readParamsFromTable(ratio=2.0, spheres=0, seed=1, side=0.018, height=0.012, outdir='out/studies',
+utils.readParamsFromTable(ratio=2.0, spheres=0, seed=1, side=0.03, height=0.02, outdir='out/studies',
                           noTableOk=True)
 from yade.params import table as t  # noqa: E402
 

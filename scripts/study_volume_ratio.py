@@ -3,7 +3,7 @@
 
   yade-batch scripts/study_volume_ratio.table scripts/study_volume_ratio.py
 Writes out/studies/volume_ratio/<d.id>.json. The container grows with the large grains
-(side 2.4 and height 1.1 bounding diameters at least), so grain counts grow with D/d.
+(side 30 mm and 2.4 bounding diameters at least, height 20 mm and 1.1 at least), so grain counts grow with D/d.
 """
 import os
 os.environ.setdefault('OMP_NUM_THREADS', '1')
@@ -20,8 +20,8 @@ d = 2.5 * mm
 mix = Mixture([Family('small', 0.5, Fixed(d), Prolate(t.aspect)),
                Family('large', 0.5, Fixed(d * t.sizeRatio), Prolate(t.aspect))])
 R = mix.boundingRadius()
-side = max(16 * mm, 4.8 * R)
-height = max(10 * mm, 2.2 * R)
+side = max(30 * mm, 4.8 * R)
+height = max(20 * mm, 2.2 * R)
 run_job('volume_ratio', {'sizeRatio': t.sizeRatio, 'spheres': t.spheres, 'seed': t.seed, 'aspect': t.aspect},
         mix, Box((0, 0, 0), (side, side, 5 * height)), height, max(height / 2, 2.05 * R), t.outdir,
         seed=int(t.seed), spheres=bool(t.spheres),
