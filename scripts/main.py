@@ -106,10 +106,11 @@ def run_case(key, c, spheres, outdir, seed):
                                title='packing fraction, %s %s' % (key, kind))
     try:
         dmax = float(np.max(analysis.equivalent_diameter(snap.semi_axes)))
+        names = [f.name for f in c['mixture'].families]   # snapshot family k = mixture family k
         export.render_png(snap, os.path.join(d, 'side.png'), view='side', color_by='family',
-                          title='%s %s: side view' % (key, kind))
+                          title='%s %s: side view' % (key, kind), family_names=names)
         export.render_png(snap, os.path.join(d, 'slice.png'), view='side', color_by='family', slice=dmax,
-                          title='%s %s: vertical slice %.1f mm' % (key, kind, dmax / mm))
+                          title='%s %s: vertical slice %.1f mm' % (key, kind, dmax / mm), family_names=names)
         export.render_png(snap, os.path.join(d, 'velocity.png'), view='side', color_by='velocity',
                           slice=dmax, title='%s %s: speed in the slice' % (key, kind))
     except Exception as e:  # pictures must not lose the numbers
@@ -229,7 +230,8 @@ def main(argv=None):
             'vibration': VIBRATION.__dict__, 'stability': STABILITY.__dict__}
     analysis.write_json({'meta': meta, 'rows': rows, 'ratios': ratios}, os.path.join(args.out, 'results.json'))
     with open(os.path.join(args.out, 'results.md'), 'w') as fh:
-        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, scale %g, seed %d, total %.1f s\n\n%s\n\n'
+        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, scale %g, seed %d, '
+                 'total %.1f s\n\n%s\n\n'
                  % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.scale, args.seed, total, table))
         for k, v in ratios.items():
             fh.write('* case %s: per-step cost ellipsoids/spheres %.2f, deposition wall-time ratio %.2f\n'

@@ -16,6 +16,7 @@ the headless child does not boot YADE through the package ``__init__``.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -286,7 +287,7 @@ _FAMILY_RGB = np.array([[0, 114, 178], [230, 159, 0], [0, 158, 115], [204, 121, 
                         [86, 180, 233], [213, 94, 0], [240, 228, 66], [0, 0, 0]]) / 255.0
 
 
-def _lookup_table(name, values):
+def _lookup_table(name, values, family_names=None):
     lut = vtk.vtkLookupTable()
     if name == "family":
         fams = np.unique(values.astype(int)) if len(values) else np.array([0])
@@ -295,7 +296,10 @@ def _lookup_table(name, values):
         for k, f in enumerate(fams):
             r, g, b = _FAMILY_RGB[k % len(_FAMILY_RGB)]
             lut.SetTableValue(k, r, g, b, 1.0)
-            lut.SetAnnotation(vtk.vtkVariant(int(f)), str(int(f)))
+            label = str(int(f))
+            if family_names is not None and 0 <= int(f) < len(family_names):
+                label = str(family_names[int(f)])
+            lut.SetAnnotation(vtk.vtkVariant(int(f)), label)
         lut.Build()
         return lut, (float(fams.min()), float(fams.max()))
     lo, hi = (float(values.min()), float(values.max())) if len(values) else (0.0, 1.0)
@@ -347,7 +351,7 @@ def _python():
 
 
 def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "family", slice=None,
-               size=(1200, 900), title=None, resolution: int = 12, in_process=None):
+               size=(1200, 900), title=None, resolution: int = 12, in_process=None, family_names=None):
     """Render grains to a PNG of ``size`` (width, height) pixels.
 
     ``snapshot_or_vtp``: a :class:`~ellipack.analysis.Snapshot`, a snapshot
@@ -360,6 +364,7 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
     of the container, whose grains (by centre) are shown -- a cut through
     the packing.
     ``title``: text at the top (default: grain count and colouring).
+    ``family_names``: legend labels of families 0, 1, ... (default: the numbers).
 
     Without ``DISPLAY`` (or ``in_process=False``) the picture is made by a
     child ``xvfb-run -a python3 export.py render ...``; a snapshot is handed
@@ -369,10 +374,13 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
         raise ValueError(f"view must be one of {sorted(_VIEWS)}")
     if color_by not in _COLOR_BY:
         raise ValueError(f"color_by must be one of {sorted(_COLOR_BY)}")
+    if family_names is not None:
+        family_names = [str(n) for n in family_names]
     if in_process is None:
         in_process = _display_available()
     if not in_process:
-        return _render_in_child(snapshot_or_vtp, path, view, color_by, slice, size, title, resolution)
+        return _render_in_child(snapshot_or_vtp, path, view, color_by, slice, size, title, resolution,
+                                family_names)
 
     cpd = None
     if isinstance(snapshot_or_vtp, (str, os.PathLike)):
@@ -402,7 +410,7 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
     if values is None:
         raise ValueError(f"no cell array {array!r} to colour by")
     vals = vtk_to_numpy(values)
-    lut, rng = _lookup_table(color_by, vals)
+    lut, rng = _lookup_table(color_by, vals, family_names)
 
     mapper = vtk.vtkPolyDataMapper()
     mapper.SetInputData(surf)
@@ -515,7 +523,7 @@ def render_png(snapshot_or_vtp, path, view: str = "side", color_by: str = "famil
     return str(path)
 
 
-def _render_in_child(src, path, view, color_by, slice, size, title, resolution):
+def _render_in_child(src, path, view, color_by, slice, size, title, resolution, family_names=None):
     xvfb = shutil.which("xvfb-run")
     if xvfb is None:
         raise RuntimeError("no DISPLAY and no xvfb-run: install xvfb or set DISPLAY")
@@ -531,6 +539,8 @@ def _render_in_child(src, path, view, color_by, slice, size, title, resolution):
             cmd += ["--slice", repr(float(slice))]
         if title is not None:
             cmd += ["--title", str(title)]
+        if family_names is not None:
+            cmd += ["--family-names", json.dumps(list(family_names))]
         res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0 or not os.path.exists(path):
         raise RuntimeError(f"headless rendering failed ({res.returncode}): {' '.join(cmd)}\n"
@@ -552,6 +562,7 @@ def main(argv=None):
     r.add_argument("--size", type=int, nargs=2, default=(1200, 900), metavar=("W", "H"))
     r.add_argument("--title", default=None)
     r.add_argument("--resolution", type=int, default=12)
+    r.add_argument("--family-names", default=None, help="JSON list of legend labels of families 0, 1, ...")
     v = sub.add_parser("vtk", help="write ParaView files from a snapshot .npz")
     v.add_argument("npz")
     v.add_argument("out")
@@ -561,7 +572,8 @@ def main(argv=None):
     if a.cmd == "render":
         # the child is meant to have a display (xvfb-run); never recurse
         render_png(a.src, a.png, a.view, a.color_by, a.slice, tuple(a.size), a.title,
-                   a.resolution, in_process=True)
+                   a.resolution, in_process=True,
+                   family_names=None if a.family_names is None else json.loads(a.family_names))
     else:
         snap = Snapshot.from_npz(a.npz)
         files = (write_vtk_surfaces(snap, a.out, a.resolution) if a.surfaces

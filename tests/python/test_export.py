@@ -152,6 +152,25 @@ def test_render_png_headless(tmp_path, monkeypatch):
     assert _png(out)[:2] == (300, 300)
 
 
+def test_family_legend_labels(tmp_path, monkeypatch):
+    # the legend names the families (index k = mixture family k), numbers without names
+    lut, _ = E._lookup_table("family", np.array([0, 2, 1, 0]), ["small", "mid", "large"])
+    assert [lut.GetAnnotation(k) for k in range(3)] == ["small", "mid", "large"]
+    lut, _ = E._lookup_table("family", np.array([0, 2, 1, 0]))
+    assert [lut.GetAnnotation(k) for k in range(3)] == ["0", "1", "2"]
+    # the names reach the headless child: only the legend text differs between the pictures
+    monkeypatch.delenv("DISPLAY", raising=False)
+    snap = small_snapshot(n=60)
+    kw = dict(view="side", color_by="family", size=(640, 480), title="t")
+    _, _, plain = _png(E.render_png(snap, tmp_path / "plain.png", **kw))
+    names = ["grains_a", "grains_b", "grains_c"]
+    _, _, named = _png(E.render_png(snap, tmp_path / "named.png", family_names=names, **kw))
+    diff = (plain != named).any(axis=2)
+    assert diff.any()
+    cols = np.nonzero(diff.any(axis=0))[0]
+    assert cols.min() > 0.5 * 640                 # right of the grains: the legend
+
+
 def test_render_png_rejects_bad_options(tmp_path):
     with pytest.raises(ValueError):
         E.render_png(small_snapshot(), tmp_path / "x.png", view="diagonal")
