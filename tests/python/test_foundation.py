@@ -122,10 +122,12 @@ def test_mass_and_inertia_closed_form(O):
         assert mass == pytest.approx(m, rel=1e-14)
 
 
-def _bound_scene(O, bodies, verletDist=0.0, rotationSafe=True):
+def _bound_scene(O, bodies, verletDist=0.0, rotationSafe=True, guard=False):
+    """[ForceResetter, (EllipsoidBoundGuard,) InsertionSortCollider, NewtonIntegrator]"""
     O.bodies.append(bodies)
     bo1 = Bo1_Ellipsoid_Aabb(rotationSafe=rotationSafe)
-    O.engines = [ForceResetter(), InsertionSortCollider([bo1], verletDist=verletDist), NewtonIntegrator()]
+    O.engines = ([ForceResetter()] + ([EllipsoidBoundGuard()] if guard else [])
+                 + [InsertionSortCollider([bo1], verletDist=verletDist), NewtonIntegrator()])
     O.dt = 1e-5
     return bo1
 
@@ -206,26 +208,27 @@ def _spinning_needles(O, rotationSafe, guard=False, drift=0.01):
     place). With ``guard`` an EllipsoidBoundGuard runs before the collider."""
     needles = [ellipsoid((0, 0, 0), (1, 0.05, 0.05), orientation=Quaternion((0, 0, 1), math.pi / 2)),
                ellipsoid((1.5, 0, 0), (1, 0.05, 0.05), orientation=Quaternion((0, 0, 1), math.pi / 2))]
-    _bound_scene(O, needles, verletDist=0.05, rotationSafe=rotationSafe)
-    collider = O.engines[1]
-    if guard:
-        O.engines = O.engines[:1] + [EllipsoidBoundGuard()] + O.engines[1:]
+    _bound_scene(O, needles, verletDist=0.05, rotationSafe=rotationSafe, guard=guard)
+    collider = O.engines[-2]
     O.engines[-1].gravity = (0, 0, 0)
     O.dt = 1e-4
     for i, b in enumerate(O.bodies):
         b.state.vel = (0, 0, drift)
         w = 2 * math.pi * 50 * (1 if i == 0 else -1)   # 50 rev/s: 1.8° per step
         b.state.angMom = Vector3(0, 0, b.state.inertia[2] * w)
-    # positions that overlap after a step are what the next step's collider and
-    # InteractionLoop see: the pair must be a collider candidate after that next step
+    # Without the guard the pair must already be a candidate when it overlaps. The guard
+    # re-runs the collider at the start of the next step, before the InteractionLoop that
+    # sees these positions: there the pair must be a candidate after that next step.
     missed = overlapping = 0
     was_overlapping = False
     for step in range(600):
         O.step()
-        if was_overlapping and not O.interactions.has(0, 1):
+        if guard and was_overlapping and not O.interactions.has(0, 1):
             missed += 1
         was_overlapping = _needle_overlap(O.bodies[0], O.bodies[1]) or _needle_overlap(O.bodies[1], O.bodies[0])
         overlapping += was_overlapping
+        if not guard and was_overlapping and not O.interactions.has(0, 1):
+            missed += 1
     return overlapping, missed, collider.numAction
 
 
@@ -265,8 +268,7 @@ def test_guard_leaves_resting_tight_boxes_alone_and_cuts_candidates(O):
             for j in range(6):
                 q = Quaternion((0, 0, 1), math.pi / 4 + 0.1 * rng.uniform(-1, 1))
                 bodies.append(ellipsoid((1.2 * i, 1.2 * j, 0), (0.8, 0.15, 0.15), orientation=q))
-        _bound_scene(O, bodies, verletDist=0.02, rotationSafe=safe)
-        O.engines = O.engines[:1] + [EllipsoidBoundGuard()] + O.engines[1:]
+        _bound_scene(O, bodies, verletDist=0.02, rotationSafe=safe, guard=True)
         O.engines[-1].gravity = (0, 0, 0)
         for b in O.bodies:
             b.state.vel = (1e-4, 0, 0)              # a swept bound, slow drift, no rotation
