@@ -83,11 +83,12 @@ def run_case(key, c, spheres, outdir, seed):
     cost = per_step_cost()
     O.save(os.path.join(d, 'packing.yade.gz'))   # the final packing, for YADE scripts (O.load)
     snap = res.snapshot(O)
-    # measurement window: the container shrunk by 2 mean equivalent diameters (the default)
-    dmean = float(np.mean(analysis.equivalent_diameter(snap.semi_axes)))
-    window = analysis.default_window(snap)
+    # measurement window: the container shrunk by 2 mean equivalent diameters (the
+    # default_window rule, the margin computed once here so that it is also recorded)
+    margin = 2 * float(np.mean(analysis.equivalent_diameter(snap.semi_axes)))
+    window = analysis.default_window(snap, margin=margin)
     summ = analysis.summary(snap, window=window)
-    summ['window_margin_m'] = 2 * dmean
+    summ['window_margin_m'] = margin
     # rattlers: fewer than 2 contacts, wall contacts counting (the defaults for frictional packs)
     co = analysis.coordination(snap)
     summ['coordination'] = {k: v for k, v in co.items() if k not in ('rattler_mask', 'counts')}
