@@ -8,7 +8,7 @@ set(ELLIPACK_SUPPORTED_YADE_VERSIONS "2023.02a" CACHE STRING "YADE versions this
 if(NOT YADE_LIBDIR)
   file(GLOB _yade_cfg /usr/lib/*/yade-double/py/yade/config.py /usr/lib/yade-double/py/yade/config.py)
   if(NOT _yade_cfg)
-    message(FATAL_ERROR "YADE not found (no */yade-double/py/yade/config.py). Run: sudo bash scripts/setup.sh")
+    message(FATAL_ERROR "YADE not found (no */yade-double/py/yade/config.py). Run: bash scripts/setup.sh")
   endif()
   list(GET _yade_cfg 0 _yade_cfg)
   get_filename_component(_d "${_yade_cfg}" DIRECTORY)   # py/yade
@@ -87,9 +87,17 @@ if(YADE_NEEDS_CGAL)
   list(APPEND YADE_COMPILE_OPTIONS -frounding-math)
 endif()
 
-set(YADE_HEADERS "${CMAKE_SOURCE_DIR}/.cache/yade-2025.2.0" CACHE PATH "YADE C++ headers (from Debian's yade 2025.2.0 source package)")
+# scripts/setup.sh unpacks them into $ELLIPACK_CACHE/yade-2025.2.0 (default: .cache/ in the
+# checkout); scripts/build.sh passes -DYADE_HEADERS explicitly.
+if(DEFINED ENV{ELLIPACK_CACHE} AND NOT "$ENV{ELLIPACK_CACHE}" STREQUAL "")
+  get_filename_component(_yade_headers_default "$ENV{ELLIPACK_CACHE}/yade-2025.2.0" ABSOLUTE)
+else()
+  set(_yade_headers_default "${CMAKE_SOURCE_DIR}/.cache/yade-2025.2.0")
+endif()
+set(YADE_HEADERS "${_yade_headers_default}" CACHE PATH "YADE C++ headers (from Debian's yade 2025.2.0 source package)")
 if(NOT EXISTS "${YADE_HEADERS}/core/Scene.hpp")
-  message(FATAL_ERROR "YADE headers not found in ${YADE_HEADERS}. Run: sudo bash scripts/setup.sh")
+  message(FATAL_ERROR "YADE headers not found in ${YADE_HEADERS}. Run: bash scripts/setup.sh "
+                      "(with the same ELLIPACK_CACHE), or pass -DYADE_HEADERS=<folder>")
 endif()
 message(STATUS "YADE ${YADE_VERSION} in ${YADE_LIBDIR}; features: ${YADE_FEATURES}")
 message(STATUS "YADE headers: ${YADE_HEADERS}")

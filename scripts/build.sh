@@ -1,15 +1,14 @@
 #!/usr/bin/env bash
-# Set up the machine (idempotent), configure, build and install ellipack.
-# Installs the Python package into the folder Debian's python3 reads
-# (/usr/local/lib/python3.11/dist-packages), so `yade` and `/usr/bin/python3`
-# find `ellipack` without any environment variable.
+# Set up the machine (idempotent, scripts/setup.sh), configure and build ellipack in
+# build/ (or $ELLIPACK_BUILD_DIR), as the invoking user. Installs nothing: the package
+# is assembled in build/py (use it with PYTHONPATH=build/py, or scripts/install.sh).
+#   bash scripts/build.sh [GROUP ...]     # package groups for scripts/setup.sh
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build="${ELLIPACK_BUILD_DIR:-$here/build}"
-SUDO=""; if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
+cache=$(realpath -m "${ELLIPACK_CACHE:-$here/.cache}")
 
-$SUDO bash "$here/scripts/setup.sh"
-cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release >/dev/null
+bash "$here/scripts/setup.sh" "$@"
+cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release -DYADE_HEADERS="$cache/yade-2025.2.0" >/dev/null
 cmake --build "$build" -j"$(nproc)"
-$SUDO cmake --install "$build" >/dev/null
-echo "build: ellipack built in $build and installed for /usr/bin/python3"
+echo "build: ellipack built in $build (package: $build/py)"

@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# The README's test command: set up, build, install, run every test (ctest).
+# The README's test command: set up (with the package groups the tests need), build,
+# run every test (ctest) from the build tree. Installs nothing outside the checkout
+# but the Debian packages (doc/build.md). Extra arguments go to ctest (e.g. -R py.test_deposit).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build="${ELLIPACK_BUILD_DIR:-$here/build}"
-bash "$here/scripts/build.sh"
+# package groups of scripts/setup.sh the tests use (a test that needs another group,
+# e.g. liggghts for a reference comparison, adds it here)
+test_groups=(test gl mpi)
+bash "$here/scripts/build.sh" "${test_groups[@]}"
 cd "$build"
 ctest --output-on-failure -j"$(nproc)" "$@"
