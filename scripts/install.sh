@@ -11,6 +11,8 @@
 #                                         #   writes ~/.local/lib/python3.11/site-packages/ellipack.pth
 #                                         #   naming build/py (keep the build tree)
 #   bash scripts/install.sh --user --uninstall   # removes that .pth file
+# DESTDIR=/some/root bash scripts/install.sh [--uninstall] stages the system-wide install
+# under that folder instead (for packaging, or to look at what would be written).
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build=$(realpath -m "${ELLIPACK_BUILD_DIR:-$here/build}")
@@ -22,14 +24,14 @@ for a in "$@"; do
   case "$a" in
     --user) user=1 ;;
     --uninstall) uninstall=1 ;;
-    -h|--help) sed -n '2,13p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; exit 0 ;;
     *) echo "install: unknown argument $a (see --help)" >&2; exit 2 ;;
   esac
 done
 
 as_root=()
 need_root() {
-  if [ "$(id -u)" != 0 ]; then
+  if [ "$(id -u)" != 0 ] && [ -z "${DESTDIR:-}" ]; then
     command -v sudo >/dev/null || { echo "install: $1 needs root (no sudo here): run it as root" >&2; exit 1; }
     as_root=(sudo)
   fi
@@ -40,6 +42,9 @@ if [ $user = 1 ]; then
   pth="$site/ellipack.pth"
   if [ $uninstall = 1 ]; then
     if [ -f "$pth" ]; then rm -f "$pth"; echo "install: removed $pth"; else echo "install: no $pth"; fi
+    # and the folders --user made, if nothing else is in them (never $HOME itself)
+    d=$site
+    while [ "$d" != "$HOME" ] && [ "${d#"$HOME"/}" != "$d" ] && rmdir "$d" 2>/dev/null; do d=$(dirname "$d"); done
     exit 0
   fi
   [ -f "$build/py/ellipack/__init__.py" ] || bash "$here/scripts/build.sh"
@@ -55,6 +60,7 @@ if [ -f "$build/CMakeCache.txt" ]; then
   dest=$(sed -n 's/^ELLIPACK_PYTHON_INSTALL_DIR:PATH=//p' "$build/CMakeCache.txt")
 fi
 [ -n "$dest" ] || dest=$("$python" -c "import sysconfig; print(sysconfig.get_path('platlib'))")
+dest="${DESTDIR:-}$dest"
 
 if [ $uninstall = 1 ]; then
   if [ ! -e "$dest/ellipack" ]; then echo "install: nothing installed in $dest/ellipack"; exit 0; fi
@@ -68,7 +74,7 @@ fi
 
 bash "$here/scripts/build.sh"
 need_root "installing into $dest"
-"${as_root[@]}" cmake --install "$build"
+"${as_root[@]}" env DESTDIR="${DESTDIR:-}" cmake --install "$build"
 # the manifest cmake wrote into the build tree belongs to the build tree's owner
 "${as_root[@]}" chown --reference="$build" "$build/install_manifest.txt" 2>/dev/null || true
 echo "install: wrote $dest/ellipack (files: $build/install_manifest.txt); undo: bash scripts/install.sh --uninstall"
