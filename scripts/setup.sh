@@ -246,7 +246,8 @@ if [ $headers_only = 0 ]; then
 fi
 if [ "$(id -u)" = 0 ] && [ -n "${SUDO_USER:-}" ] && [ "$SUDO_USER" != root ] && [ $headers_only = 0 ]; then
   # run as `sudo bash scripts/setup.sh`: the cache belongs to the invoking user
-  sudo -u "$SUDO_USER" env ELLIPACK_CACHE="$cache" bash "${BASH_SOURCE[0]}" --headers-only
+  say "fetching YADE's headers as $SUDO_USER (who ran sudo)"
+  runuser -u "$SUDO_USER" -- env ELLIPACK_CACHE="$cache" bash "${BASH_SOURCE[0]}" --headers-only
 else
   fetch_headers
 fi
