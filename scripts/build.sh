@@ -9,6 +9,10 @@ build="${ELLIPACK_BUILD_DIR:-$here/build}"
 cache=$(realpath -m "${ELLIPACK_CACHE:-$here/.cache}")
 
 bash "$here/scripts/setup.sh" "$@"
-cmake -S "$here" -B "$build" -DCMAKE_BUILD_TYPE=Release -DYADE_HEADERS="$cache/yade-2025.2.0" >/dev/null
+cmake_args=(-DCMAKE_BUILD_TYPE=Release -DYADE_HEADERS="$cache/yade-2025.2.0")
+# with the gl group asked for (test.sh), Gl1_Ellipsoid must build: its tests then run
+# instead of being skipped
+if [[ " $* ${ELLIPACK_WITH:-} " =~ [\ ,]gl[\ ,] ]]; then cmake_args+=(-DELLIPACK_WITH_GL=ON); fi
+cmake -S "$here" -B "$build" "${cmake_args[@]}" >/dev/null
 cmake --build "$build" -j"$(nproc)"
 echo "build: ellipack built in $build (package: $build/py)"

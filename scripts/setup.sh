@@ -38,23 +38,23 @@ group_core=(
 # What ctest needs beyond core: GoogleTest, pytest; Google Benchmark so that the
 # benchmark programs are compiled (and so checked) with the tests.
 group_test=(libgtest-dev libgmock-dev python3-pytest libbenchmark-dev)
-# The OpenGL view: development files for Gl1_* functors (YADE's QGLViewer/Qt5 view).
-group_gl=(libgl-dev libglu1-mesa-dev freeglut3-dev libqglviewer-dev-qt5 qtbase5-dev)
+# The OpenGL view: what pkg/ellipsoid/CMakeLists.txt needs to build Gl1_Ellipsoid (doc/view.md).
+group_gl=(qtbase5-dev libgl-dev libglu1-mesa-dev freeglut3-dev)
 # yade.mpy (MPI-parallel YADE) with Debian's OpenMPI.
 group_mpi=(openmpi-bin python3-mpi4py)
 # Callgrind instruction counts of the benchmarks (doc/kernel.md).
 group_bench=(valgrind)
-# LIGGGHTS, only for the reference comparisons.
+# LIGGGHTS, only for the reference comparisons (scripts/compare_liggghts.py, test_liggghts.py).
 group_liggghts=(liggghts)
 
 group_doc() {
   cat <<'EOF'
 core      always: build the plugin, run the main job (bash scripts/main.sh)
-test      ctest's tools (bash scripts/test.sh installs: test gl mpi)
+test      ctest's tools (bash scripts/test.sh installs: test gl mpi liggghts)
 gl        OpenGL/Qt development files for the Gl1_* display functors
 mpi       OpenMPI and mpi4py for yade.mpy
 bench     valgrind, for callgrind counts of the benchmarks
-liggghts  LIGGGHTS, for the reference comparisons only
+liggghts  LIGGGHTS, for the reference comparisons (and their tests) only
 EOF
 }
 

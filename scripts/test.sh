@@ -5,9 +5,9 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 build="${ELLIPACK_BUILD_DIR:-$here/build}"
-# package groups of scripts/setup.sh the tests use (a test that needs another group,
-# e.g. liggghts for a reference comparison, adds it here)
-test_groups=(test gl mpi)
+# package groups of scripts/setup.sh the tests use (a test that needs another group
+# adds it here; liggghts: tests/python/test_liggghts.py runs LIGGGHTS)
+test_groups=(test gl mpi liggghts)
 bash "$here/scripts/build.sh" "${test_groups[@]}"
 cd "$build"
 ctest --output-on-failure -j"$(nproc)" "$@"
