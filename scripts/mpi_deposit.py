@@ -1,0 +1,126 @@
+"""Deposition of the main job's case (a) mixture under YADE's MPI decomposition (yade.mpy).
+
+    mpiexec -n 3 yade -n -x scripts/mpi_deposit.py [--side MM] [--seed S] [--out DIR] [--reallocate K]
+    yade -n -x scripts/mpi_deposit.py --serial [...]        # the same deposit, one process
+
+(as root: ``mpiexec --allow-run-as-root``; more ranks than cores: ``--oversubscribe``).
+Rank 0 holds the walls, ranks 1 … n-1 columns of grains (``ellipack.mpi``). Mixture of
+the main job's case (a): d = 2 mm prolate 2 and d = 4 mm oblate 2, 50/50 by volume, a
+square box ``--side`` mm wide (47 mm: the main job's 2500 grains), 25 mm high,
+targetHeight ``--height`` 14 mm in ``--layers`` 2 layers, final vibration Γ = 1.5, 60 Hz, 8 cycles.
+The master writes ``DIR/summary.json`` (φ, Z, grains, per-stage grains per worker and
+the no-loss/no-duplicate checks, wall times), ``DIR/snapshot.npz`` and
+``DIR/packing.yade.gz``.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import ellipack  # noqa: F401  (every rank: the plugin must be loaded before mpy splits the scene)
+from ellipack import analysis
+from ellipack.deposit import Box, Family, Fixed, Mixture, Oblate, Prolate, Stability, Vibration
+
+mm = 1e-3
+
+
+def parse(argv):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--side', type=float, default=47., help='box side [mm] (47: the main job, ~2500 grains)')
+    ap.add_argument('--height', type=float, default=14., help='targetHeight [mm]')
+    ap.add_argument('--layers', type=int, default=2, help='number of layers (layerThickness = height / layers)')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--out', default='out/mpi_deposit')
+    ap.add_argument('--reallocate', type=int, default=0,
+                    help='mpy.REALLOCATE_FREQUENCY: migrate grains between subdomains every K collider runs (0: never)')
+    ap.add_argument('--split', default='columns', choices=('columns', 'stripes'),
+                    help='grains to workers: equal columns, or interleaved stripes (with --reallocate, '
+                         'mpy then migrates grains between subdomains)')
+    ap.add_argument('--cycles', type=float, default=8., help='final vibration cycles (0: no vibration)')
+    ap.add_argument('--spheres', action='store_true', help='volume-equivalent spheres')
+    ap.add_argument('--serial', action='store_true', help='run ellipack.deposit.deposit in this process instead')
+    ap.add_argument('--max-steps', type=int, default=200000, help='Stability.maxSteps per stage')
+    ap.add_argument('--from', dest='load', metavar='FILE',
+                    help='no deposit: load this saved scene (e.g. a packing.yade.gz) and run --steps steps')
+    ap.add_argument('--steps', type=int, default=1000, help='steps of a --from run')
+    return ap.parse_args(argv)
+
+
+def run_loaded(args):
+    """--from: the saved scene, --steps steps, serially or under mpy; snapshot of the end."""
+    from yade.wrapper import Omega
+    from ellipack import analysis as an
+    O = Omega()
+    rank, size = 0, 1
+    if not args.serial:
+        from ellipack import mpi
+        rank, size = mpi.rank(), mpi.size()
+    t0 = time.time()
+    if rank == 0:
+        O.load(args.load)
+    check = None
+    if args.serial:
+        O.run(args.steps, True)
+    else:
+        check = mpi.run(args.steps, split=mpi.columns if args.split == 'columns' else mpi.stripes,
+                        reallocate=args.reallocate)
+    wall = time.time() - t0
+    if rank != 0:
+        return
+    os.makedirs(args.out, exist_ok=True)
+    snap = an.snapshot_from_scene(O)
+    snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
+    with open(os.path.join(args.out, 'summary.json'), 'w') as fh:
+        json.dump(an._jsonable({'ranks': size, 'serial': bool(args.serial), 'from': args.load, 'steps': args.steps,
+                                'wall_time_s': wall, 'n_grains': snap.n_grains, 'check': check,
+                                'real_interactions': O.interactions.countReal()}), fh, indent=1)
+    print('mpi_deposit --from: %d ranks, %d grains, %d steps, %.1f s -> %s'
+          % (size, snap.n_grains, args.steps, wall, args.out), flush=True)
+
+
+def main(argv):
+    args = parse(argv)
+    if args.load:
+        return run_loaded(args)
+    mix = Mixture([Family('d2_prolate2', 0.5, Fixed(2 * mm), Prolate(2.0)),
+                   Family('d4_oblate2', 0.5, Fixed(4 * mm), Oblate(2.0))])
+    box = Box((0, 0, 0), (args.side * mm, args.side * mm, 25 * mm))
+    vib = Vibration(Gamma=1.5, frequency=60., cycles=args.cycles, rampCycles=min(2., args.cycles / 2),
+                    final=True) if args.cycles > 0 else None
+    kw = dict(targetHeight=args.height * mm, layerThickness=args.height * mm / args.layers, seed=args.seed, vibration=vib,
+              stability=Stability(maxSteps=args.max_steps), spheres=args.spheres,
+              progress=lambda s: print('  ' + s, flush=True))
+    t0 = time.time()
+    if args.serial:
+        from ellipack.deposit import deposit
+        res, rank, size = deposit(mix, box, **kw), 0, 1
+    else:
+        from ellipack import mpi
+        rank, size = mpi.rank(), mpi.size()
+        res = mpi.deposit(mix, box, reallocate=args.reallocate,
+                          split=mpi.columns if args.split == 'columns' else mpi.stripes, **kw)
+    wall = time.time() - t0
+    if rank != 0:
+        return
+    from yade.wrapper import Omega
+    O = Omega()
+    os.makedirs(args.out, exist_ok=True)
+    O.save(os.path.join(args.out, 'packing.yade.gz'))
+    snap = res.snapshot(O)
+    snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
+    summ = analysis.summary(snap, arrays=False)
+    ids = [i for v in res.bodiesByFamily.values() for i in v]
+    out = {'ranks': size, 'serial': bool(args.serial), 'seed': args.seed, 'side_mm': args.side,
+           'spheres': bool(args.spheres), 'reallocate': args.reallocate, 'split': args.split, 'wall_time_s': wall,
+           'n_grains': len(ids), 'n_grains_in_scene': snap.n_grains, 'phi': summ['packing_fraction'],
+           'Z': summ['coordination']['Z'], 'Z_all': summ['coordination']['Z_all'], 'at_rest': res.atRest,
+           'steps': res.steps, 'deposit': res.info(), 'mpi': getattr(res, 'mpi', None),
+           'semi_axes_sorted': sorted(tuple(round(x, 12) for x in sorted(s)) for s in snap.semi_axes.tolist())}
+    with open(os.path.join(args.out, 'summary.json'), 'w') as fh:
+        json.dump(analysis._jsonable(out), fh, indent=1)
+    print('mpi_deposit: %d ranks, %d grains, phi %.4f, Z %.3f, %d steps, at rest %s, %.1f s -> %s'
+          % (size, len(ids), out['phi'], out['Z'], res.steps, res.atRest, wall, args.out), flush=True)
+
+
+main(sys.argv[1:])

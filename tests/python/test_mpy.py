@@ -1,0 +1,144 @@
+"""Ellipsoids under YADE's MPI decomposition (yade.mpy, ellipack.mpi): a few hundred grains
+in two worker subdomains (``mpiexec -n 3``: master + 2 workers, oversubscribed on 2 cores).
+
+Needs Debian's ``openmpi-bin`` (mpiexec) and ``python3-mpi4py``; without them the test
+fails and says so (Debian's yade is built with MPI, so they are part of the set-up).
+
+What would be wrong if the code were wrong:
+* a distributed run must compute what a serial run computes: after the same steps the
+  grains are where the serial run puts them, to round-off amplified by the dynamics
+  (measured: 4e-11 m after 6000 steps of a falling layer, 4e-10 m after 2000 steps of a
+  pile at rest; a 1e-15 m nudge of one grain grows to 8e-9 m in the pile). A lost contact
+  force, a wrong mirror state, or a contact history reset at the split (mpy's own split
+  resets the shear force of every contact across subdomains and with the walls:
+  9e-6 m in the pile, 1000 x the bound below) exceeds it;
+* every grain is owned by exactly one worker, none is lost or duplicated, and grains that
+  migrate between subdomains (mpy's reallocation, forced by an interleaved split) keep
+  their Ellipsoid shapes.
+"""
+import json
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import ellipack  # noqa: F401
+from ellipack import mpi
+
+SRC = os.environ.get('ELLIPACK_SOURCE_DIR', os.path.join(os.path.dirname(__file__), '..', '..'))
+SCRIPT = os.path.join(SRC, 'scripts', 'mpi_deposit.py')
+# a falling layer: 279 grains of the main job's case (a) in a 24 mm box, 2 x 3000 steps
+LAYER = ['--side', '24', '--height', '6', '--layers', '1', '--cycles', '0']
+
+
+def mpiexec():
+    import yade.config
+    if 'MPI' not in yade.config.features:
+        pytest.skip('this YADE is built without MPI (yade.config.features), so it has no yade.mpy')
+    exe = shutil.which('mpiexec')
+    if exe is None:
+        pytest.fail('mpiexec not found: install the Debian packages openmpi-bin and python3-mpi4py '
+                    '(scripts/setup.sh installs them)')
+    try:
+        import mpi4py  # noqa: F401
+    except ImportError:
+        pytest.fail('mpi4py not importable: install the Debian package python3-mpi4py (scripts/setup.sh)')
+    cmd = [exe, '--oversubscribe']
+    if os.geteuid() == 0:
+        cmd.append('--allow-run-as-root')
+    return cmd
+
+
+def run(cmd, timeout=900):
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, 'command failed: %s\n%s\n%s' % (' '.join(cmd), p.stdout[-4000:], p.stderr[-4000:])
+    return p
+
+
+def yade_script(args, ranks=None):
+    cmd = (mpiexec() + ['-n', str(ranks)] if ranks else []) + ['yade', '-n', '-x', SCRIPT] + args
+    return run(cmd)
+
+
+def load(d):
+    with open(os.path.join(d, 'summary.json')) as fh:
+        return json.load(fh), np.load(os.path.join(d, 'snapshot.npz'))
+
+
+def test_falling_layer_with_migration_equals_serial(tmp_path):
+    mpiexec()
+    ser, par = str(tmp_path / 'serial'), str(tmp_path / 'mpi')
+    yade_script(LAYER + ['--max-steps', '3000', '--serial', '--out', ser])
+    yade_script(LAYER + ['--max-steps', '3000', '--reallocate', '1', '--split', 'stripes', '--out', par], ranks=3)
+    s, a = load(ser)
+    m, b = load(par)
+    assert m['ranks'] == 3 and s['ranks'] == 1
+    assert s['n_grains'] == m['n_grains'] == m['n_grains_in_scene'] and 200 <= s['n_grains'] <= 400
+    # the same grains, with their shapes, after the trip through the subdomains
+    assert m['semi_axes_sorted'] == s['semi_axes_sorted']
+    assert np.array_equal(a['ids'], b['ids'])
+    np.testing.assert_array_equal(a['semi_axes'], b['semi_axes'])
+    assert m['steps'] == s['steps'] == 6000
+    for st in m['mpi']['stages']:
+        c = st['check']
+        assert (c['duplicated'], c['missing'], c['foreign'], c['lost_after_merge'], c['shape_changed']) == (0,) * 5
+        assert sum(c['owned']) == m['n_grains'] and min(c['owned']) > 0
+        assert c['bodies_in_master'] == m['n_grains']
+    # the interleaved stripes made mpy migrate grains between the two workers
+    assert m['mpi']['stages'][0]['check']['migrated'] > 0.2 * m['n_grains']
+    # the grains fell (the run is not trivial) and land where the serial run puts them
+    assert len(a['wall_contacts']) > 0 and len(b['wall_contacts']) == len(a['wall_contacts'])
+    assert np.abs(a['centers'] - b['centers']).max() < 1e-8
+    assert np.abs(a['velocities'] - b['velocities']).max() < 1e-5
+
+
+def test_pile_at_rest_equals_serial_with_contact_history(tmp_path):
+    mpiexec()
+    pile, ser, par = str(tmp_path / 'pile'), str(tmp_path / 'serial'), str(tmp_path / 'mpi')
+    yade_script(LAYER + ['--serial', '--out', pile])
+    p, _ = load(pile)
+    assert p['at_rest'] and p['Z'] > 3.5
+    f = os.path.join(pile, 'packing.yade.gz')
+    yade_script(['--from', f, '--steps', '2000', '--serial', '--out', ser])
+    yade_script(['--from', f, '--steps', '2000', '--out', par], ranks=3)
+    _, a = load(ser)
+    m, b = load(par)
+    c = m['check']
+    assert (c['duplicated'], c['missing'], c['foreign'], c['lost_after_merge'], c['shape_changed']) == (0,) * 5
+    # contacts with the walls and across the two columns had their history carried over
+    assert c['boundary_contacts'] > 50 and c['boundary_restored'] >= c['boundary_contacts']
+    assert np.array_equal(a['ids'], b['ids'])
+    assert len(a['contact_pairs']) == len(b['contact_pairs'])
+    assert np.abs(a['centers'] - b['centers']).max() < 1e-7
+
+
+def test_columns_and_stripes():
+    rng = np.random.default_rng(0)
+    pos = rng.uniform(0, 1, (1000, 3)) * [2., 1., 1.]
+    for n in (2, 3, 4, 6):
+        sub = mpi.columns(pos, n, (0, 0), (2, 1))
+        counts = np.bincount(sub)[1:]
+        assert len(counts) == n and counts.max() - counts.min() <= 1
+        # vertical columns: any two are apart along x or along y
+        for i in range(1, n + 1):
+            for j in range(i + 1, n + 1):
+                pi, pj = pos[sub == i], pos[sub == j]
+                assert any(pi[:, a].max() <= pj[:, a].min() or pj[:, a].max() <= pi[:, a].min() for a in (0, 1))
+    st = mpi.stripes(pos, 2, (0, 0), (2, 1))
+    assert set(st) == {1, 2}
+    # every stripe subdomain spans the whole box
+    assert all(pos[st == k, 0].min() < 0.3 and pos[st == k, 0].max() > 1.7 for k in (1, 2))
+    with pytest.raises(ValueError):
+        mpi.columns(pos, 0, (0, 0), (2, 1))
+
+
+def test_mpi_engines_order():
+    eng = ellipack.engines(shapes={'Ellipsoid', 'Wall'}, verletDist=1e-4,
+                           extra=[ellipack.VibrationEngine(ids=[0], Gamma=1, frequency=50)])
+    names = [e.__class__.__name__ for e in mpi.mpi_engines(eng)]
+    assert names.index('NewtonIntegrator') < names.index('EllipsoidBoundGuard')
+    assert names.index('NewtonIntegrator') < names.index('VibrationEngine')
+    assert names.index('InsertionSortCollider') < names.index('InteractionLoop') < names.index('NewtonIntegrator')
+    assert len(names) == len(eng)
