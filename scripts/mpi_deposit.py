@@ -13,13 +13,12 @@ the no-loss/no-duplicate checks, wall times), ``DIR/snapshot.npz`` and
 ``DIR/packing.yade.gz``.
 """
 import argparse
-import json
 import os
 import sys
 import time
 
 import ellipack  # noqa: F401  (every rank: the plugin must be loaded before mpy splits the scene)
-from ellipack import analysis
+from ellipack import analysis, files
 from ellipack.deposit import Box, Family, Fixed, Mixture, Oblate, Prolate, Stability, Vibration
 
 mm = 1e-3
@@ -50,7 +49,6 @@ def parse(argv):
 def run_loaded(args):
     """--from: the saved scene, --steps steps, serially or under mpy; snapshot of the end."""
     from yade.wrapper import Omega
-    from ellipack import analysis as an
     O = Omega()
     rank, size = 0, 1
     if not args.serial:
@@ -69,12 +67,11 @@ def run_loaded(args):
     if rank != 0:
         return
     os.makedirs(args.out, exist_ok=True)
-    snap = an.snapshot_from_scene(O)
+    snap = analysis.snapshot_from_scene(O)
     snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
-    with open(os.path.join(args.out, 'summary.json'), 'w') as fh:
-        json.dump(an._jsonable({'ranks': size, 'serial': bool(args.serial), 'from': args.load, 'steps': args.steps,
-                                'wall_time_s': wall, 'n_grains': snap.n_grains, 'check': check,
-                                'real_interactions': O.interactions.countReal()}), fh, indent=1)
+    files.write_json({'ranks': size, 'serial': bool(args.serial), 'from': args.load, 'steps': args.steps,
+                      'wall_time_s': wall, 'n_grains': snap.n_grains, 'check': check,
+                      'real_interactions': O.interactions.countReal()}, os.path.join(args.out, 'summary.json'))
     print('mpi_deposit --from: %d ranks, %d grains, %d steps, %.1f s -> %s'
           % (size, snap.n_grains, args.steps, wall, args.out), flush=True)
 
@@ -117,8 +114,7 @@ def main(argv):
            'Z': summ['coordination']['Z'], 'Z_all': summ['coordination']['Z_all'], 'at_rest': res.atRest,
            'steps': res.steps, 'deposit': res.info(), 'mpi': getattr(res, 'mpi', None),
            'semi_axes_sorted': sorted(tuple(round(x, 12) for x in sorted(s)) for s in snap.semi_axes.tolist())}
-    with open(os.path.join(args.out, 'summary.json'), 'w') as fh:
-        json.dump(analysis._jsonable(out), fh, indent=1)
+    files.write_json(out, os.path.join(args.out, 'summary.json'))
     print('mpi_deposit: %d ranks, %d grains, phi %.4f, Z %.3f, %d steps, at rest %s, %.1f s -> %s'
           % (size, len(ids), out['phi'], out['Z'], res.steps, res.atRest, wall, args.out), flush=True)
 

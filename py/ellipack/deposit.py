@@ -256,8 +256,15 @@ class _Deposition:
 
     def addLayer(self, k, nLayers, volume, Rmax, htop, maxTries, t_start):
         """Draw, place and settle layer ``k`` (0-based); returns the pack top."""
-        O, st, c, floor = self.O, self.st, self.container, self.container.floor
         t0 = time.time()
+        ids = self.placeLayer(k, volume, Rmax, htop, maxTries)
+        n, ok = self.settle(self.setEngines(self.vibration is not None and self.vibration.perLayer))
+        return self.recordLayer(k, nLayers, len(ids), n, ok, t0, t_start)
+
+    def placeLayer(self, k, volume, Rmax, htop, maxTries):
+        """Draw the grains of layer ``k`` (0-based), place them above the pack top
+        ``htop`` and add them to the scene; returns their ids."""
+        O, st, c, floor = self.O, self.st, self.container, self.container.floor
         grains, vol = self.mixture.drawLayer(st.rng, volume, st.volumes)
         zlo = max(floor + htop + Rmax * 0.5 + (Rmax if k == 0 else 0.), floor)
         zhi = zlo + max(vol / (_PHI_SLAB * c.area()), 2 * Rmax)
@@ -278,18 +285,23 @@ class _Deposition:
         ids = O.bodies.append(bodies)
         for (g, _, _), i in zip(placed, ids):
             st.bodiesByFamily[g.family].append(i)
-        n, ok = self.settle(self.setEngines(self.vibration is not None and self.vibration.perLayer))
+        return ids
+
+    def recordLayer(self, k, nLayers, added, n, ok, t0, t_start):
+        """Book-keeping once layer ``k`` has settled in ``n`` steps (``ok``: stable):
+        the layer log, the progress line, the checkpoint; returns the pack top."""
+        O, st, c = self.O, self.st, self.container
         st.steps += n
         all_ids = st.ids()
-        h98, htop = _packTop(O, all_ids, floor)
+        h98, htop = _packTop(O, all_ids, c.floor)
         Vg = sum(O.bodies[i].state.mass / O.bodies[i].mat.density for i in all_ids)
         phi = Vg / (c.area() * h98) if h98 > 0 else 0.
         dt_l = time.time() - t0
         st.elapsed += dt_l
-        st.layers.append({'layer': k + 1, 'grains_added': len(ids), 'grains': len(all_ids), 'steps': n,
+        st.layers.append({'layer': k + 1, 'grains_added': added, 'grains': len(all_ids), 'steps': n,
                           'stable': ok, 'height': h98, 'phi_column': phi, 'wall_time': dt_l})
         self.say('layer %d of %d: %d grains (+%d), pack height %.4g m, column phi %.3f, %d steps, %.1f s elapsed'
-                 % (k + 1, nLayers, len(all_ids), len(ids), h98, phi, n, time.time() - t_start))
+                 % (k + 1, nLayers, len(all_ids), added, h98, phi, n, time.time() - t_start))
         st.layer = k
         if self.checkpointDir:
             self.checkpoint()

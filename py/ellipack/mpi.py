@@ -351,6 +351,89 @@ def run(nSteps, split=None, reallocate=0):
     return s.end()
 
 
+def _mpi_deposition_class():
+    from .deposit import _Deposition
+
+    class _MpiDeposition(_Deposition):
+        """The serial protocol's steps with the settling done by a :class:`Session` per
+        stage: master-only steps run through :meth:`Session.collective` (so their
+        errors reach every rank), the book-keeping (``self.st``) lives on the master."""
+
+        def __init__(self, sess, *args):
+            super().__init__(_omega(), *args)
+            self.sess = sess
+            self.log = {'ranks': sess.mp.numThreads, 'workers': sess.nWorkers, 'reallocate': sess.reallocate,
+                        'split': getattr(sess.split, '__name__', repr(sess.split)), 'stages': []}
+
+        def start(self, seed, wallMaterial):
+            self.sess.collective(lambda: (_Deposition.start(self, seed, wallMaterial), None)[1])
+
+        def setEngines(self, vibrate):
+            # the vibration engine stays in the master's scene; every rank gets a flag
+            return self.sess.collective(lambda: _Deposition.setEngines(self, vibrate) is not None) or None
+
+        def settle(self, vibrate, final=False):
+            import ellipack
+            from .protocol import GRAVITY, energy_scale
+            sess, stab, O = self.sess, self.stability, self.O
+            scale = sess.collective(lambda: energy_scale(O, self.st.ids()))
+            lo, hi = _lo(self.container), _hi(self.container)
+            counts = sess.begin(lo, hi)
+            n, ok, unb, vmax = 0, False, math.nan, math.nan
+            while n < stab.maxSteps:
+                sess.run(stab.checkEvery)
+                n += stab.checkEvery
+                unb, ek, vmax, _ = sess.sums((0., 0., -GRAVITY))
+                if vibrate and not sess.collective(lambda: all(
+                        e.finished for e in O.engines if isinstance(e, ellipack.VibrationEngine))):
+                    continue
+                ok = unb <= stab.unbalancedForce and ek <= stab.kineticEnergy * scale
+                if ok and final:
+                    ok = vmax <= stab.maxVelocity
+                if ok:
+                    break
+            check = sess.end()
+            if sess.master:
+                self.log['stages'].append({'steps': n, 'stable': bool(ok), 'final': bool(final),
+                                           'vibrated': bool(vibrate), 'grains_per_worker': counts,
+                                           'unbalancedForce': unb, 'maxSpeed': vmax, 'check': check})
+                if not ok:
+                    self.say('warning: not stable after %d steps (unbalanced force %.3g)' % (n, unb))
+            self.last = (unb, vmax)
+            return n, ok
+
+        def addLayer(self, k, nLayers, volume, Rmax, htop, maxTries, t_start):
+            t0 = time.time()
+            added = self.sess.collective(lambda: len(self.placeLayer(k, volume, Rmax, htop, maxTries)))
+            n, ok = self.settle(self.setEngines(self.vibration is not None and self.vibration.perLayer))
+            return self.sess.collective(lambda: self.recordLayer(k, nLayers, added, n, ok, t0, t_start))
+
+        def recordLayer(self, k, nLayers, added, n, ok, t0, t_start):
+            htop = _Deposition.recordLayer(self, k, nLayers, added, n, ok, t0, t_start)
+            self.st.layers[-1]['grains_per_worker'] = self.log['stages'][-1]['grains_per_worker']
+            return htop
+
+        def finish(self):
+            from .deposit import _packTop
+            t0, v = time.time(), self.vibration
+            if v is not None and v.final:
+                n, _ = self.settle(self.setEngines(True))
+                self.sess.collective(lambda: setattr(self.st, 'steps', self.st.steps + n))
+                self.say('final vibration: %d steps (Gamma %g, f %g Hz, %g cycles)'
+                         % (n, v.Gamma, v.frequency, v.cycles))
+            self.setEngines(False)
+            n, ok = self.settle(None, final=True)
+            if self.sess.master:
+                self.st.steps += n
+                h98, _ = _packTop(self.O, self.st.ids(), self.container.floor)
+                self.say('final relaxation: %d steps, at rest: %s, max speed %.3g m/s, unbalanced force %.3g, '
+                         'pack height %.4g m (%d MPI ranks)' % (n, ok, self.last[1], self.last[0], h98,
+                                                                 self.sess.mp.numThreads))
+            return ok, time.time() - t0
+
+    return _MpiDeposition
+
+
 def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=None, stability=None,
             spheres=False, progress=print, dtSafety=0.3, accuracy='balanced', damping=None,
             wallMaterial=None, maxTries=2000, reallocate=0, split=None):
@@ -358,7 +441,8 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     ``mpiexec -n N yade -n -x script.py`` (N >= 2: rank 0 holds the container, ranks
     1 … N-1 the grains) with the same arguments.
 
-    Same parameters as the serial function (no checkpoints), plus ``reallocate``:
+    Same parameters and protocol as the serial function (no checkpoints; the same seed
+    gives the same grains and placements), plus ``reallocate``:
     ``mpy.REALLOCATE_FREQUENCY`` (0: grains stay in the subdomain they were given at the
     start of each stage; k > 0: every k-th collision detection mpy migrates grains
     between neighbouring subdomains, whole bodies with their shapes), and ``split``:
@@ -370,216 +454,39 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
         attribute ``mpi`` (ranks, grains per worker and the ownership checks per stage);
         on the workers a :class:`MpiDepositResult`
     """
-    import ellipack
     from . import deposit as serial
-    from yade import utils
     t_start = time.time()
     sess = Session(split, reallocate)
-    mp, master, nWorkers = sess.mp, sess.master, sess.nWorkers
-    O = _omega()
-    if damping is None:
-        damping = serial.DEFAULT_DAMPING
-    # ---- validation: the same on every rank (same arguments), so every rank raises
-    if not isinstance(mixture, serial.Mixture):
-        raise TypeError('mixture must be a Mixture, got %r' % (mixture,))
-    if not isinstance(container, (serial.Box, serial.Cylinder)):
-        raise TypeError('container must be a Box or a Cylinder, got %r' % (container,))
     if isinstance(container, serial.Cylinder) and vibration is not None:
         raise ValueError('ellipack.mpi.deposit: a vibrated Cylinder is not supported (its facets are not '
                          'present in every subdomain, so a VibrationEngine cannot move them there); '
                          'use a Box, or no vibration')
-    targetHeight = serial._pos('targetHeight', targetHeight)
-    layerThickness = serial._pos('layerThickness', layerThickness)
-    if targetHeight > container.height:
-        raise ValueError('targetHeight %g m is above the container height %g m' % (targetHeight, container.height))
-    Rmax = mixture.boundingRadius()
-    if layerThickness < 2 * Rmax:
-        raise ValueError('layerThickness %g m is too thin for the largest grain (bounding diameter %g m)'
-                         % (layerThickness, 2 * Rmax))
-    if not container.lateralFits(Rmax):
-        raise ValueError('container too narrow for the largest grain (bounding radius %g m)' % Rmax)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise TypeError('seed must be a non-negative int, got %r' % (seed,))
-    if vibration is not None and not isinstance(vibration, serial.Vibration):
-        raise TypeError('vibration must be a Vibration or None, got %r' % (vibration,))
-    stability = serial.Stability() if stability is None else stability
-    if not isinstance(stability, serial.Stability):
-        raise TypeError('stability must be a Stability, got %r' % (stability,))
-    dtSafety = serial._pos('dtSafety', dtSafety)
-    if dtSafety > 1:
-        raise ValueError('dtSafety must be <= 1, got %r' % dtSafety)
-    if accuracy not in ('fast', 'balanced', 'exact'):
-        raise ValueError("accuracy must be 'fast', 'balanced' or 'exact', got %r" % (accuracy,))
-    if not (0 <= damping < 1):
-        raise ValueError('damping must be in [0, 1), got %r' % (damping,))
-
-    say = (progress or (lambda s: None)) if master else (lambda s: None)
+    if damping is None:
+        damping = serial.DEFAULT_DAMPING
+    # the same arguments on every rank: every rank raises the same error
+    targetHeight, layerThickness, Rmax, stability, dtSafety = serial._validate(
+        mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety, accuracy, damping,
+        None, False)
+    say = (progress or (lambda s: None)) if sess.master else (lambda s: None)
+    run = _mpi_deposition_class()(sess, mixture, container, vibration, stability, bool(spheres), dtSafety,
+                                  accuracy, damping, None, say)
+    run.start(seed, wallMaterial)
     nLayers = int(math.ceil(targetHeight / layerThickness))
-    area = container.area()
-    floor = container.floor
-    fam_names = [f.name for f in mixture.families]
-    gravity = (0., 0., -9.81)
-    lo, hi = _lo(container), _hi(container)
-    log = {'ranks': mp.numThreads, 'workers': nWorkers, 'reallocate': int(reallocate),
-           'split': getattr(sess.split, '__name__', repr(sess.split)), 'stages': []}
-    S = {}                                   # the master's bookkeeping
-
-    def start():
-        O.reset()
-        S['rng'], S['prng'] = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
-        wmat = wallMaterial or serial.grainMaterial(label='walls')
-        O.materials.append(wmat)
-        for f in mixture.families:
-            m = f.material or serial.grainMaterial()
-            m.label = 'grains_' + f.name
-            O.materials.append(m)
-        S['cont'] = list(O.bodies.append(container.build(wmat)))
-        S['byFam'] = {n: [] for n in fam_names}
-        S['vol'] = {n: 0. for n in fam_names}
-        S['colors'] = {f.name: tuple(f.color) if f.color else serial._PALETTE[k % len(serial._PALETTE)]
-                       for k, f in enumerate(mixture.families)}
-
-    def all_ids():
-        return [i for n in fam_names for i in S['byFam'][n]]
-
-    def add_layer(k):
-        """Sample and place layer k exactly as the serial deposit does (same streams)."""
-        rng, prng, vol_f = S['rng'], S['prng'], S['vol']
-        weights = np.array([f.volumeFraction for f in mixture.families])
-        Vlayer = serial._PHI_LAYER * area * targetHeight / nLayers
-        h98, htop = serial._packTop(O, all_ids(), floor)
-        grains, Vl = [], 0.
-        while Vl < Vlayer:
-            Vtot = sum(vol_f.values())
-            deficit = weights * (Vtot + 1e-30) - np.array([vol_f[n] for n in fam_names])
-            fi = int(np.argmax(deficit)) if Vtot > 0 else int(np.argmax(weights))
-            f = mixture.families[fi]
-            d = f.diameter.sample(rng)
-            s = f.shape.semiAxes(d, rng)
-            rot = serial.Rotation.random(random_state=rng)
-            v = math.pi / 6 * d ** 3
-            vol_f[f.name] += v
-            Vl += v
-            grains.append((f.name, d, s, rot))
-        grains.sort(key=lambda g: -g[1])
-        zlo = max(floor + htop + Rmax * 0.5 + (Rmax if k == 0 else 0.), floor)
-        zhi = zlo + max(Vl / (serial._PHI_SLAB * area), 2 * Rmax)
-        if container.topLimited and zhi > floor + container.height:
-            raise ValueError('layer %d needs a placement slab up to %.4g m, above the container top %.4g m: '
-                             'use thinner layers or a taller container' % (k + 1, zhi, floor + container.height))
-        placer = serial._Placer(2 * Rmax)
-        mats = {m.label[len('grains_'):]: m for m in O.materials if m.label.startswith('grains_')}
-        new = []
-        for name, d, s, rot in grains:
-            R = 0.5 * d if spheres else max(s)
-            q = serial._quat(rot)
-            for t in range(maxTries):
-                if t and t % 100 == 0:
-                    zhi += 2 * R
-                    if container.topLimited and zhi > floor + container.height:
-                        zhi = floor + container.height
-                p = container.randomPoint(prng, R, zlo + R, zhi - R)
-                if placer.fits(p, R, q, s, spheres):
-                    break
-            else:
-                raise ValueError('layer %d: could not place a grain of family %r without overlap after '
-                                 'maxTries=%d tries (slab %.4g..%.4g m); use thinner layers or a larger '
-                                 'container' % (k + 1, name, maxTries, zlo, zhi))
-            placer.add(p, R, q, s)
-            if spheres:
-                b = utils.sphere(p, 0.5 * d, material=mats[name], color=S['colors'][name])
-            else:
-                b = ellipack.ellipsoid(p, s, orientation=q, material=mats[name], color=S['colors'][name])
-            new.append((name, b))
-        ids = O.bodies.append([b for _, b in new])
-        for (name, _), i in zip(new, ids):
-            S['byFam'][name].append(i)
-        return len(ids)
-
-    def set_engines(with_vib):
-        """Master: the serial engine list of the stage and the time step; returns the
-        energy scale of the stability criterion."""
-        extra = []
-        if with_vib:
-            extra = [ellipack.VibrationEngine(ids=S['cont'], Gamma=vibration.Gamma, frequency=vibration.frequency,
-                                              cycles=vibration.cycles, rampCycles=vibration.rampCycles,
-                                              axis=tuple(vibration.axis), label='vibration')]
-        shapes = {'Sphere' if spheres else 'Ellipsoid', 'Wall' if isinstance(container, serial.Box) else 'Facet'}
-        O.engines = ellipack.engines(O, shapes=shapes, gravity=gravity, damping=damping, accuracy=accuracy,
-                                     extra=extra)
-        O.dt = dtSafety * ellipack.criticalTimeStep(O)
-        ellipack.checkTimeStep(O, dtSafety * 1.0000001)
-        ids = all_ids()
-        m = sum(O.bodies[i].state.mass for i in ids)
-        d = np.mean([2 * (O.bodies[i].state.mass / O.bodies[i].mat.density * 3 / (4 * math.pi)) ** (1. / 3)
-                     for i in ids])
-        return m * 9.81 * d
-
-    def settle(with_vib, final, what):
-        scale = sess.collective(lambda: set_engines(with_vib))
-        counts = sess.begin(lo, hi)
-        n, ok, unb, vmax = 0, False, math.nan, math.nan
-        while n < stability.maxSteps:
-            sess.run(stability.checkEvery)
-            n += stability.checkEvery
-            unb, ek, vmax, owned = sess.sums(gravity)
-            vib_done = sess.collective(lambda: all(e.finished for e in O.engines
-                                                   if isinstance(e, ellipack.VibrationEngine)))
-            if not vib_done:
-                continue
-            ok = unb <= stability.unbalancedForce and ek <= stability.kineticEnergy * scale
-            if ok and final:
-                ok = vmax <= stability.maxVelocity
-            if ok:
-                break
-        check = sess.end()
-        if master:
-            log['stages'].append({'stage': what, 'steps': n, 'stable': bool(ok), 'grains_per_worker': counts,
-                                  'unbalancedForce': unb, 'maxSpeed': vmax, 'check': check})
-            if not ok:
-                say('warning: not stable after %d steps (unbalanced force %.3g)' % (n, unb))
-        return n, ok, unb, vmax
-
-    sess.collective(start)
-    layers, steps = [], 0
+    volume = serial._PHI_LAYER * container.area() * targetHeight / nLayers
+    htop = 0.
     for k in range(nLayers):
-        t0 = time.time()
-        added = sess.collective(lambda: add_layer(k))
-        n, ok, _, _ = settle(vibration is not None and vibration.perLayer, False, 'layer %d' % (k + 1))
-        steps += n
-        if master:
-            ids = all_ids()
-            h98, _ = serial._packTop(O, ids, floor)
-            Vg = sum(O.bodies[i].state.mass / O.bodies[i].mat.density for i in ids)
-            phi = Vg / (area * h98) if h98 > 0 else 0.
-            counts = log['stages'][-1]['grains_per_worker']
-            layers.append({'layer': k + 1, 'grains_added': added, 'grains': len(ids), 'steps': n, 'stable': ok,
-                           'height': h98, 'phi_bulk': phi, 'wall_time': time.time() - t0,
-                           'grains_per_worker': counts})
-            say('layer %d of %d: %d grains (+%d), pack height %.4g m, phi %.3f, %d steps, %.1f s elapsed '
-                '(%d ranks, grains per worker %s)' % (k + 1, nLayers, len(ids), added, h98, phi, n,
-                                                     time.time() - t_start, mp.numThreads, counts))
-    t_layers = time.time() - t_start
-    t0 = time.time()
-    if vibration is not None and vibration.final:
-        n, _, _, _ = settle(True, False, 'final vibration')
-        steps += n
-        say('final vibration: %d steps (Gamma %g, f %g Hz, %g cycles)' % (n, vibration.Gamma, vibration.frequency,
-                                                                          vibration.cycles))
-    n, ok, unb, vmax = settle(False, True, 'final relaxation')
-    steps += n
-    t_final = time.time() - t0
-    if not master:
-        return MpiDepositResult(mp.rank, {'total': time.time() - t_start})
-    h98, _ = serial._packTop(O, all_ids(), floor)
-    say('final relaxation: %d steps, at rest: %s, max speed %.3g m/s, unbalanced force %.3g, pack height %.4g m'
-        % (n, ok, vmax, unb, h98))
-    res = serial.DepositResult(bodiesByFamily={k_: list(v) for k_, v in S['byFam'].items()}, containerIds=S['cont'],
-                               container=container, mixture=mixture, spheres=spheres, layers=layers,
-                               timings={'layers': t_layers, 'final': t_final, 'total': time.time() - t_start,
-                                        'dt': O.dt, 'steps': steps},
-                               steps=steps, seed=int(seed), atRest=ok)
-    res.mpi = log
+        htop = run.addLayer(k, nLayers, volume, Rmax, htop, maxTries, t_start)
+    ok, t_final = run.finish()
+    if not sess.master:
+        return MpiDepositResult(sess.mp.rank, {'total': time.time() - t_start})
+    st, O = run.st, _omega()
+    res = serial.DepositResult(bodiesByFamily={k: list(v) for k, v in st.bodiesByFamily.items()},
+                               containerIds=st.containerIds, container=container, mixture=mixture,
+                               spheres=bool(spheres), layers=st.layers,
+                               timings={'layers': st.elapsed, 'final': t_final, 'total': time.time() - t_start,
+                                        'dt': O.dt, 'steps': st.steps},
+                               steps=st.steps, seed=int(seed), atRest=ok)
+    res.mpi = run.log
     return res
 
 
