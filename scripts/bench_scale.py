@@ -14,8 +14,8 @@ repeats interleaved across N so that the host's load hits every N alike):
 
 * ``settled``: a base pile of ~1000 grains deposited with the main job's protocol (two
   layers, final vibration, at rest; ``piles``) tiled k × k sideways (N = 1000 k²: the same
-  contacts per grain and the same pressure at every N), in a box of walls, ``--settle``
-  steps to let the seams settle, then ``--steps`` timed steps;
+  contacts per grain and the same pressure at every N; for N < 1000 a corner of it), in a
+  box of walls, ``--settle`` steps to let the seams settle, then ``--steps`` timed steps;
 * ``deposition``: one 7 mm layer of N grains placed by ``ellipack.deposit.deposit`` in a
   box sized for N (the placement slab is 21 mm high at every N), timed over the first
   ``--steps`` steps of the fall;
@@ -29,6 +29,10 @@ scene was built); real interactions per grain; collider runs. ``--order`` is the
 in which the tiled grains get their ids (and so their place in memory): ``random`` (as
 within a deposited layer), ``tile`` (tile by tile), ``morton`` (along a Z-order curve).
 Results: ``DIR/scale.json`` and ``DIR/scale.md``.
+
+``callgrind`` mode: the settled piles saved, then instruction counts per particle-step
+inside ``Scene::moveToNextTimeStep`` (one thread; ``--cache MB`` adds simulated D1 and
+last-level cache misses), independent of the host's load.
 """
 import argparse
 import json
@@ -109,9 +113,17 @@ def settled_scene(O, out, kind, n, order, seed=1):
         grains.append((tuple(b.state.pos), Quaternion(b.state.ori), s.radius if kind == 'spheres' else tuple(s.semiAxes),
                        b.material.label))
     mats = {m.label: m for m in O.materials}
-    k = max(1, int(round(math.sqrt(n / len(grains)))))
-    todo = [((p[0] + ix * BASE_SIDE, p[1] + iy * BASE_SIDE, p[2]), q, s, m)
-            for ix in range(k) for iy in range(k) for (p, q, s, m) in grains]
+    if n < 0.9 * len(grains):
+        # a corner of the base pile: the grains whose bounding sphere lies within side L
+        L = BASE_SIDE * math.sqrt(n / len(grains))
+        R = lambda s: s if kind == 'spheres' else max(s)
+        todo = [g for g in grains if g[0][0] + R(g[2]) < L and g[0][1] + R(g[2]) < L]
+        side = L
+    else:
+        k = max(1, int(round(math.sqrt(n / len(grains)))))
+        todo = [((p[0] + ix * BASE_SIDE, p[1] + iy * BASE_SIDE, p[2]), q, s, m)
+                for ix in range(k) for iy in range(k) for (p, q, s, m) in grains]
+        side = k * BASE_SIDE
     if order == 'random':
         rng = np.random.default_rng(seed)
         todo = [todo[i] for i in rng.permutation(len(todo))]
@@ -126,7 +138,7 @@ def settled_scene(O, out, kind, n, order, seed=1):
     walls = [utils.wall(0, axis=2, sense=1, material=mats['walls'])]
     for ax in (0, 1):
         walls.append(utils.wall(0, axis=ax, sense=1, material=mats['walls']))
-        walls.append(utils.wall(k * BASE_SIDE, axis=ax, sense=-1, material=mats['walls']))
+        walls.append(utils.wall(side, axis=ax, sense=-1, material=mats['walls']))
     O.bodies.append(walls)
     bodies = []
     for p, q, s, m in todo:
@@ -194,10 +206,77 @@ def one(a):
     return rec
 
 
-def spawn(a, case, kind, n, threads):
+def steps_only(a):
+    """Load ``a.load`` and run ``a.steps`` steps (the process callgrind watches)."""
+    import ellipack  # noqa: F401
+    from yade import O
+    O.load(a.load)
+    O.run(a.steps, True)
+
+
+def callgrind_counts(a, path, steps):
+    """Callgrind totals of ``steps`` steps of the scene in ``path`` (only inside
+    Scene::moveToNextTimeStep); dict event -> count."""
+    import tempfile
+    out = tempfile.NamedTemporaryFile(suffix='.cg', delete=False).name
+    cmd = ['valgrind', '--tool=callgrind', '--callgrind-out-file=' + out,
+           '--toggle-collect=yade::Scene::moveToNextTimeStep*']
+    if a.cache:
+        cmd += ['--cache-sim=yes', '--D1=49152,12,64', '--LL=%d,16,64' % int(a.cache * 1024 * 1024)]
+    cmd += [sys.executable, os.path.abspath(__file__), 'steps', '--load', path, '--steps', str(steps)]
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if p.returncode != 0:
+        raise SystemExit('callgrind failed: %s\n%s' % (' '.join(cmd), p.stderr[-3000:]))
+    events, totals = None, None
+    with open(out) as fh:
+        for line in fh:
+            if line.startswith('events:'):
+                events = line.split()[1:]
+            elif line.startswith('summary:') or line.startswith('totals:'):
+                totals = [int(x) for x in line.split()[1:]]
+    os.remove(out)
+    return dict(zip(events, totals))
+
+
+def callgrind(a):
+    """Per particle-step callgrind counts of settled piles at each N: (C(2K) - C(K)) / K
+    removes the first steps after loading (the collider's initial sort)."""
+    rows = []
+    for kind in a.kinds.split(','):
+        for n in [int(x) for x in a.ns.split(',')]:
+            path = os.path.join(a.out, 'settled_%s_%d_%s.yade.gz' % (kind, n, a.order))
+            if not os.path.isfile(path):
+                rec = spawn(a, 'settled', kind, n, 1, save=path)
+                print('built %s (%d grains)' % (path, rec['n']), flush=True)
+            k = a.steps
+            c1, c2 = callgrind_counts(a, path, k), callgrind_counts(a, path, 2 * k)
+            import ellipack  # noqa: F401
+            from yade import O
+            O.load(path)
+            ng = sum(1 for b in O.bodies if b is not None and b.dynamic)
+            per = {e: (c2[e] - c1[e]) / (k * ng) for e in c1}
+            row = {'kind': kind, 'n': ng, 'order': a.order, 'cache_mb': a.cache, 'steps': k, 'per_particle_step': per}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    os.makedirs(a.out, exist_ok=True)
+    from ellipack import files
+    files.write_json({'rows': rows}, os.path.join(a.out, 'callgrind_%s.json' % a.order))
+    lines = ['| kind | N | instructions / particle-step | D1 misses | LL misses (%g MB) |' % a.cache, '|---|---|---|---|---|']
+    for r in rows:
+        p = r['per_particle_step']
+        lines.append('| %s | %d | %.0f | %s | %s |' % (r['kind'], r['n'], p['Ir'],
+                     '%.1f' % (p.get('D1mr', 0) + p.get('D1mw', 0)) if 'D1mr' in p else '',
+                     '%.2f' % (p.get('DLmr', 0) + p.get('DLmw', 0)) if 'DLmr' in p else ''))
+    print('\n'.join(lines))
+
+
+def spawn(a, case, kind, n, threads, save=None):
     env = dict(os.environ, OMP_NUM_THREADS=str(threads), OPENBLAS_NUM_THREADS='1')
     cmd = [sys.executable, os.path.abspath(__file__), 'one', '--case', case, '--kind', kind, '--n', str(n),
            '--steps', str(a.steps), '--settle', str(a.settle), '--order', a.order, '--out', a.out]
+    if save:
+        cmd += ['--save', save]
     p = subprocess.run(cmd, env=env, capture_output=True, text=True)
     if p.returncode != 0:
         raise SystemExit('measurement failed: %s\n%s' % (' '.join(cmd), p.stderr[-3000:]))
@@ -255,8 +334,8 @@ def run(a):
     meta = {'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()), 'machine': platform.node(),
             'cpus': os.cpu_count(), 'args': vars(a)}
     os.makedirs(a.out, exist_ok=True)
-    with open(os.path.join(a.out, 'scale.json'), 'w') as fh:
-        json.dump({'meta': meta, 'rows': table, 'records': recs}, fh, indent=1)
+    from ellipack import files
+    files.write_json({'meta': meta, 'rows': table, 'records': recs}, os.path.join(a.out, 'scale.json'))
     lines = ['| case | kind | N | threads | wall µs/particle-step (ratio) | CPU µs/particle-step (ratio) | '
              'engines, wall µs/particle-step | contacts/grain | RSS kB/grain | Python µs/grain | load |',
              '|' + '---|' * 11]
@@ -283,7 +362,7 @@ def run(a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('mode', choices=('piles', 'run', 'one'))
+    ap.add_argument('mode', choices=('piles', 'run', 'one', 'callgrind', 'steps'))
     ap.add_argument('--out', default='out/scale')
     ap.add_argument('--cases', default='settled,deposition,python')
     ap.add_argument('--case', default='settled', choices=('settled', 'deposition', 'python'))
@@ -297,11 +376,18 @@ def main():
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--order', default='random', choices=('random', 'tile', 'morton'))
     ap.add_argument('--save', help='one: save the scene after the timed steps (e.g. for callgrind)')
+    ap.add_argument('--load', help=argparse.SUPPRESS)
+    ap.add_argument('--cache', type=float, default=0,
+                    help='callgrind: simulate caches, last level of this many MB (D1 48 kB); 0: instructions only')
     a = ap.parse_args()
     if a.mode == 'piles':
         build_piles(a.out)
     elif a.mode == 'one':
         print(json.dumps(one(a)))
+    elif a.mode == 'steps':
+        steps_only(a)
+    elif a.mode == 'callgrind':
+        callgrind(a)
     else:
         run(a)
 

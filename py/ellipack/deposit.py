@@ -300,12 +300,23 @@ class _Deposition:
         st.elapsed += dt_l
         st.layers.append({'layer': k + 1, 'grains_added': added, 'grains': len(all_ids), 'steps': n,
                           'stable': ok, 'height': h98, 'phi_column': phi, 'wall_time': dt_l})
-        self.say('layer %d of %d: %d grains (+%d), pack height %.4g m, column phi %.3f, %d steps, %.1f s elapsed'
-                 % (k + 1, nLayers, len(all_ids), added, h98, phi, n, time.time() - t_start))
+        self.say('layer %d of %d: %d grains (+%d), pack height %.4g m, column phi %.3f, %d steps, %.1f s elapsed, '
+                 'ETA %.0f s' % (k + 1, nLayers, len(all_ids), added, h98, phi, n, time.time() - t_start,
+                                 self.eta(k, nLayers, dt_l)))
         st.layer = k
         if self.checkpointDir:
             self.checkpoint()
         return htop
+
+    def eta(self, k, nLayers, dt_l):
+        """Seconds still to go after layer ``k`` (0-based) took ``dt_l`` s: a stage costs
+        about its grain count (layers placed) × the same time per layer-stage; the final
+        stages cost about ``nLayers`` layer-stages with a final vibration, 0.3 × that
+        without (from the main job's logs: e.g. case (a), 2 layers of 30 000 and 37 000
+        steps, then 22 000 + 9 500 steps of vibration and relaxation)."""
+        v = self.vibration
+        final = 1.0 if (v is not None and v.final) else 0.3
+        return dt_l / (k + 1) * (sum(j + 1 for j in range(k + 1, nLayers)) + final * nLayers)
 
     def finish(self):
         """Final vibration (if any) and relaxation to rest; returns (at rest, seconds)."""
