@@ -456,6 +456,8 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     """
     from . import deposit as serial
     t_start = time.time()
+    if spheres not in (False, True, 'yade', 'matched'):
+        raise ValueError("spheres must be False, True, 'yade' or 'matched', got %r" % (spheres,))
     sess = Session(split, reallocate)
     if isinstance(container, serial.Cylinder) and vibration is not None:
         raise ValueError('ellipack.mpi.deposit: a vibrated Cylinder is not supported (its facets are not '
@@ -470,6 +472,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     say = (progress or (lambda s: None)) if sess.master else (lambda s: None)
     run = _mpi_deposition_class()(sess, mixture, container, vibration, stability, bool(spheres), dtSafety,
                                   accuracy, damping, None, say)
+    run.sphereMode = 'matched' if spheres == 'matched' else 'yade'
     run.start(seed, wallMaterial)
     nLayers = int(math.ceil(targetHeight / layerThickness))
     volume = serial._PHI_LAYER * container.area() * targetHeight / nLayers

@@ -48,6 +48,9 @@ def _refresh_dispatchers(engines):
 if _ellipack.registeredClasses:
     _refresh_dispatchers(yade.O.engines)
 
+from . import view as _view  # noqa: E402  (Gl1_Ellipsoid: a renderer made before this import learns it)
+_view._refresh_renderer(_ellipack.registeredClasses)
+
 
 def accuracies():
     """Names of the contact-solver accuracy presets (from the C++ extension)."""
