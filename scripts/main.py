@@ -7,6 +7,9 @@ heterogeneous ellipsoids, each compared with volume-equivalent spheres.
 Run with ``bash scripts/main.sh`` (builds first) or
 ``/usr/bin/python3 scripts/main.py [--scale S] [--out DIR] [--cases a,b] [--no-spheres] [--jobs N]``;
 ``--scale`` multiplies the container cross-section (grain count ~ scale).
+``--size large``: case (a) at scale 4.1 (~10 200 grains; scale 4 gives 9 970) with its spheres, in
+``out/large`` (the same as ``--scale 4.1 --cases a --out out/large``); each layer's
+progress line ends with an ETA of the run (doc/scale.md).
 The four deposits (two cases × ellipsoids/spheres) are independent YADE runs: they go
 to ``--jobs`` worker processes (default: the number of CPUs), one thread each, longest
 first, so that each run is deterministic (one thread: a fixed summation order) and both
@@ -164,6 +167,10 @@ def run_case(key, c, spheres, outdir, seed):
     return row
 
 
+#: named sizes: the defaults they give to --scale, --cases, --out
+SIZES = {'main': {'scale': float(os.environ.get('ELLIPACK_MAIN_SCALE', 1.0)), 'cases': 'a,b', 'out': 'out/main'},
+         'large': {'scale': 4.1, 'cases': 'a', 'out': 'out/large'}}
+
 #: exit status of a worker whose numbers are written but a picture or plot failed
 PICTURES_FAILED = 3
 
@@ -221,9 +228,12 @@ def run_workers(tasks, args):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('--scale', type=float, default=float(os.environ.get('ELLIPACK_MAIN_SCALE', 1.0)))
-    ap.add_argument('--out', default='out/main')
-    ap.add_argument('--cases', default='a,b')
+    ap.add_argument('--size', choices=SIZES, default='main',
+                    help='large: case (a) at scale 4.1, >= 10 000 grains (defaults of --scale, --cases, --out)')
+    ap.add_argument('--scale', type=float, default=None,
+                    help='container cross-section x this (default 1, or $ELLIPACK_MAIN_SCALE; --size large: 4.1)')
+    ap.add_argument('--out', default=None, help='output folder (default out/main; --size large: out/large)')
+    ap.add_argument('--cases', default=None, help='comma-separated cases (default a,b; --size large: a)')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--no-spheres', action='store_true')
     ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
@@ -231,6 +241,11 @@ def main(argv=None):
     ap.add_argument('--worker', action='store_true', help=argparse.SUPPRESS)
     ap.add_argument('--spheres', action='store_true', help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    for k, v in SIZES[args.size].items():
+        if getattr(args, k) is None:
+            setattr(args, k, v)
+    if not (args.scale > 0):
+        ap.error('--scale must be > 0, got %r' % args.scale)
     cs = cases(args.scale)
     keys = args.cases.split(',')
     unknown = [k for k in keys if k not in cs]
@@ -272,14 +287,15 @@ def main(argv=None):
     print('total wall time %.1f s' % total)
     meta = {'date': time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()), 'machine': platform.node(),
             'cpus': os.cpu_count(), 'OMP_NUM_THREADS': os.environ.get('OMP_NUM_THREADS'),
-            'scale': args.scale, 'seed': args.seed, 'jobs': args.jobs, 'total_wall_s': total,
+            'size': args.size, 'scale': args.scale, 'seed': args.seed, 'jobs': args.jobs, 'total_wall_s': total,
             'vibration': VIBRATION.__dict__, 'stability': STABILITY.__dict__}
     analysis.write_json({'meta': meta, 'rows': rows, 'ratios': ratios, 'failures': failed},
                         os.path.join(args.out, 'results.json'))
     with open(os.path.join(args.out, 'results.md'), 'w') as fh:
-        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, scale %g, seed %d, '
+        fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, size %s, scale %g, seed %d, '
                  'total %.1f s\n\n%s\n\n'
-                 % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.scale, args.seed, total, table))
+                 % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.size, args.scale, args.seed, total,
+                    table))
         for k, v in ratios.items():
             fh.write('* case %s: per-step cost ellipsoids/spheres %.2f, deposition wall-time ratio %.2f\n'
                      % (k, v['step_cost_ratio'], v['wall_time_ratio']))
