@@ -220,6 +220,15 @@ class Session:
             O = _omega()
             self.serialEngines = list(O.engines)
             O.engines = mpi_engines(self.serialEngines)
+            import ellipack
+            for e in O.engines:
+                if isinstance(e, ellipack.VibrationEngine):
+                    # start time and rest positions fixed now (what the engine takes when it first
+                    # runs), so that a worker holding only some of the walls moves them alike
+                    if math.isnan(e.t0):
+                        e.t0 = O.time
+                    if len(e.restPositions) == 0:
+                        e.restPositions = [O.bodies[i].state.pos for i in e.ids]
             ids = [b.id for b in O.bodies if b is not None and b.dynamic and not b.isSubdomain]
             if not ids:
                 raise ValueError('no dynamic bodies to distribute')
@@ -271,6 +280,8 @@ class Session:
                 I.phys.updateAttrs(phys)
                 restored += 1
         self.restored = mp.comm.reduce(restored, op=mp.MPI.SUM, root=0)
+        if not self.master:
+            _worker_vibration(O)
         self.split_done = True
 
     def run(self, nSteps):
@@ -491,6 +502,45 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                                steps=st.steps, seed=int(seed), atRest=ok)
     res.mpi = run.log
     return res
+
+
+def _worker_vibration(O):
+    """A worker's scene holds only the master's walls near its grains (mpy erases the
+    others at the split and imports copies when they come close), but a VibrationEngine
+    must find every body of its ``ids``: before each VibrationEngine, a PyRunner run at
+    every step gives it the walls present on this rank with their rest positions
+    (:func:`vibration_present`)."""
+    from yade.wrapper import PyRunner
+    import ellipack
+    engines, out = list(O.engines), []
+    for e in engines:
+        if isinstance(e, ellipack.VibrationEngine):
+            ids = [int(i) for i in e.ids]
+            rest = [tuple(float(x) for x in r) for r in e.restPositions]
+            out.append(PyRunner(iterPeriod=1, label='vibrationPresent',
+                                command='import ellipack.mpi; ellipack.mpi.vibration_present(%r, %r)' % (ids, rest)))
+            vibration_present(ids, rest, e)
+        out.append(e)
+    if len(out) != len(engines):
+        O.engines = out
+
+
+def vibration_present(ids, rest, engine=None):
+    """Restrict the scene's VibrationEngine to the bodies of ``ids`` (rest positions
+    ``rest``) that exist in this rank's scene (mpy worker); unchanged if they already are."""
+    import ellipack
+    from yade.minieigenHP import Vector3
+    O = _omega()
+    e = engine
+    if e is None:
+        e = next(x for x in O.engines if isinstance(x, ellipack.VibrationEngine))
+    n = len(O.bodies)
+    keep = [k for k, i in enumerate(ids) if i < n and O.bodies[i] is not None]
+    sub = [ids[k] for k in keep]
+    if list(e.ids) != sub:
+        e.restPositions = []
+        e.ids = sub
+        e.restPositions = [Vector3(*rest[k]) for k in keep]
 
 
 def _shape_key(b):

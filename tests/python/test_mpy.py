@@ -114,6 +114,35 @@ def test_pile_at_rest_equals_serial_with_contact_history(tmp_path):
     assert np.abs(a['centers'] - b['centers']).max() < 1e-7
 
 
+def test_vibrated_layer_runs_and_matches_serial_statistically(tmp_path):
+    """The final vibration under mpy: a worker holds only the walls near its grains, and
+    the VibrationEngine must move those it has (before the fix the workers of a 651-grain
+    deposition stopped with 'VibrationEngine: body #3 of ids does not exist' and the run
+    hung; the check below that the vibration stage ran its 3000 steps). Positions after
+    the vibration cannot agree to round-off: the serial run with only the engine order of
+    ellipack.mpi (the vibration after NewtonIntegrator, which changes the walls' positions
+    by round-off) moves grains by 6e-5 m in these 9000 steps (measured), the mpy run by
+    2e-4 m; a lost or misplaced grain moves by a grain size."""
+    mpiexec()
+    args = ['--side', '24', '--height', '6', '--layers', '1', '--cycles', '1', '--max-steps', '3000']
+    ser, par = str(tmp_path / 'serial'), str(tmp_path / 'mpi')
+    yade_script(args + ['--serial', '--out', ser])
+    yade_script(args + ['--out', par], ranks=3)
+    s, a = load(ser)
+    m, b = load(par)
+    assert s['n_grains'] == m['n_grains'] == m['n_grains_in_scene']
+    assert m['semi_axes_sorted'] == s['semi_axes_sorted']
+    stages = m['mpi']['stages']
+    assert [st['vibrated'] for st in stages] == [False, True, False] and stages[1]['steps'] == 3000
+    for st in stages:
+        c = st['check']
+        assert (c['duplicated'], c['missing'], c['foreign'], c['lost_after_merge'], c['shape_changed']) == (0,) * 5
+    assert m['steps'] == s['steps'] == 9000
+    assert np.array_equal(a['ids'], b['ids'])
+    assert np.abs(a['centers'] - b['centers']).max() < 2e-3
+    assert abs(m['phi'] - s['phi']) < 0.01
+
+
 def test_columns_and_stripes():
     rng = np.random.default_rng(0)
     pos = rng.uniform(0, 1, (1000, 3)) * [2., 1., 1.]
