@@ -10,3 +10,8 @@ foreach(t IN LISTS _py_tests)
     ENVIRONMENT "PYTHONPATH=${ELLIPACK_PY_BUILD_DIR};ELLIPACK_SOURCE_DIR=${CMAKE_SOURCE_DIR};ELLIPACK_BUILD_DIR=${CMAKE_BINARY_DIR};OMP_NUM_THREADS=1"
     TIMEOUT 900)
 endforeach()
+# the yade.mpy test runs 8 YADE processes, 3 ranks at a time on oversubscribed cores
+# (890 s on the shared 2-core machine under a load of ~10)
+if(TEST py.test_mpy)
+  set_tests_properties(py.test_mpy PROPERTIES TIMEOUT 1800)
+endif()
