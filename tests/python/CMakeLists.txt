@@ -22,3 +22,8 @@ foreach(t IN LISTS _py_tests)
     ENVIRONMENT "${ELLIPACK_TEST_ENV}"
     TIMEOUT 900)
 endforeach()
+# the yade.mpy test runs 8 YADE processes, 3 ranks at a time on oversubscribed cores
+# (890 s on the shared 2-core machine under a load of ~10)
+if(TEST py.test_mpy)
+  set_tests_properties(py.test_mpy PROPERTIES TIMEOUT 1800)
+endif()
