@@ -17,13 +17,12 @@ namespace kernel = ellipack::kernel;
 EllipsoidIGeomFunctor::Options EllipsoidIGeomFunctor::makeOptions(const string& acc, Real tol, int maxIt, const string& who)
 {
 	kernel::Accuracy a;
-	if (acc == "fast") a = kernel::Accuracy::Fast;
-	else if (acc == "balanced")
-		a = kernel::Accuracy::Balanced;
-	else if (acc == "exact")
-		a = kernel::Accuracy::Exact;
-	else
-		throw std::invalid_argument(who + ": accuracy must be 'fast', 'balanced' or 'exact', got '" + acc + "'");
+	if (!kernel::parseAccuracy(acc, a)) {
+		string names;
+		for (const auto& x : kernel::accuracyNames)
+			names += string(names.empty() ? "" : ", ") + "'" + x.name + "'";
+		throw std::invalid_argument(who + ": accuracy must be one of " + names + ", got '" + acc + "'");
+	}
 	if (std::isnan(tol) || tol == 0 || tol >= 1) throw std::invalid_argument(who + ": tolerance must be in (0, 1), or negative for the preset's");
 	if (maxIt == 0) throw std::invalid_argument(who + ": maxIterations must be > 0, or negative for the preset's");
 	Options o = Options::preset(a);

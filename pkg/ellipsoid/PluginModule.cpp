@@ -8,6 +8,7 @@
 #include "pkg/ellipsoid/Ellipsoid.hpp"
 #include "pkg/ellipsoid/Ig2_Ellipsoid.hpp"
 #include "pkg/ellipsoid/kernel/Geometry.hpp"
+#include "pkg/ellipsoid/kernel/Contact.hpp"
 #include "pkg/ellipsoid/kernel/Overlap.hpp"
 #include "pkg/ellipsoid/kernel/TimeStep.hpp"
 
@@ -189,5 +190,11 @@ BOOST_PYTHON_MODULE(_ellipack)
 	        "Minimum-distance contact of two ellipsoids (centres [m], orientation quaternions, semi-axes [m]). Returns a dict: status, normal (unit, from 1 to 2), point1, point2 (on each surface), contactPoint (midpoint), distance (signed, < 0 overlapping) [m], penetrationDepth = -distance [m], iterations, residual [m].");
 	py::def("overlap", &yade::overlap, (py::arg("pos1"), py::arg("ori1"), py::arg("semiAxes1"), py::arg("pos2"), py::arg("ori2"), py::arg("semiAxes2")),
 	        "Exact overlap test of two ellipsoids (Perram–Wertheim contact function): True if they intersect.");
+	{
+		py::list names;
+		for (const auto& x : ellipack::kernel::accuracyNames)
+			names.append(std::string(x.name));
+		py::scope().attr("ACCURACIES") = py::tuple(names); // the table the functors parse `accuracy` with
+	}
 	py::scope().attr("registeredClasses") = yade::registerNewClasses();
 }

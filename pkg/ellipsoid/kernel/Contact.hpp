@@ -90,11 +90,31 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <string_view>
 
 namespace ellipack {
 namespace kernel {
 
 enum class Accuracy { Fast, Balanced, Exact };
+
+/// Preset names, as the YADE functors' `accuracy` attribute takes them: the one table the
+/// functors parse with and that Python reads (ellipack._ellipack.ACCURACIES).
+struct AccuracyName {
+	const char* name;
+	Accuracy    value;
+};
+inline constexpr AccuracyName accuracyNames[] = { { "fast", Accuracy::Fast }, { "balanced", Accuracy::Balanced }, { "exact", Accuracy::Exact } };
+
+/// The preset called `name` (accuracyNames); false if there is none.
+inline bool parseAccuracy(std::string_view name, Accuracy& a)
+{
+	for (const AccuracyName& x : accuracyNames)
+		if (name == x.name) {
+			a = x.value;
+			return true;
+		}
+	return false;
+}
 
 enum class ContactStatus {
 	Converged,    ///< residual ≤ tolerance·Lref (a local maximum of (1), the global one when apart)
