@@ -111,5 +111,17 @@ namespace bench {
 		return w;
 	}
 
+	/// Normals of a pair at rest: the Exact solution of the same configuration (a settled
+	/// contact; the warm start already satisfies the tolerance: no Newton step).
+	inline std::vector<Vec3d> restNormals(const std::vector<StudyPair>& P)
+	{
+		auto o             = ContactOptions<double>::preset(Accuracy::Exact);
+		o.separationMargin = std::numeric_limits<double>::infinity();
+		std::vector<Vec3d> w;
+		w.reserve(P.size());
+		for (const auto& p : P) w.push_back(contactEllipsoidEllipsoid(p.e1, p.e2, o).normal_W);
+		return w;
+	}
+
 } // namespace bench
 } // namespace ellipack

@@ -69,10 +69,30 @@ void BM_ContactPrepared(benchmark::State& st)
 	size_t k = 0;
 	for (auto _ : st) {
 		const size_t i = k++ & 1023;
-		benchmark::DoNotOptimize(contactEllipsoidEllipsoid(q1[i], q2[i], o, &p.W[i]));
+		benchmark::DoNotOptimize(contactEllipsoidEllipsoid(p.P[i].e1.c_W, q1[i], p.P[i].e2.c_W, q2[i], o, &p.W[i]));
 	}
 }
 BENCHMARK(BM_ContactPrepared)->ArgName("preset_warm")->Arg(0)->Arg(1)->Arg(2);
+
+// Prepared bodies at rest (warm normal = the pair's own solution): the common case of a
+// settled packing, where the warm start already meets the tolerance.
+void BM_ContactPreparedAtRest(benchmark::State& st)
+{
+	const auto&                            p   = pool();
+	auto                                   o   = ContactOptions<double>::preset(Accuracy(st.range(0)));
+	const std::vector<Vec3d>               R   = restNormals(p.P);
+	std::vector<PreparedEllipsoid<double>> q1, q2;
+	for (const auto& x : p.P) {
+		q1.push_back(prepare(x.e1));
+		q2.push_back(prepare(x.e2));
+	}
+	size_t k = 0;
+	for (auto _ : st) {
+		const size_t i = k++ & 1023;
+		benchmark::DoNotOptimize(contactEllipsoidEllipsoid(p.P[i].e1.c_W, q1[i], p.P[i].e2.c_W, q2[i], o, &R[i]));
+	}
+}
+BENCHMARK(BM_ContactPreparedAtRest)->ArgName("preset")->Arg(0)->Arg(1)->Arg(2);
 
 void BM_OverlapPW(benchmark::State& st)
 {

@@ -243,8 +243,18 @@ TEST(Contact, NeedleTipOnSideAndCrossingNeedles)
 		Ell e4 { Vec3d(2 + delta, 0, 0), Mat3d::Identity(), sN };
 		auto tt = contactEllipsoidEllipsoid(e1, e4, opts(Accuracy::Exact));
 		ASSERT_TRUE(std::isfinite(tt.distance));
-		// axisymmetric: for deep overlaps the maxima form a ring around the axis (normal not unique)
-		expectMatchesOracle(e1, e4, Accuracy::Exact, 1e-10, delta < -5e-3 ? 4.0 : 1e-3, "tip-to-tip");
+		const Truth tr = oracleContact(e1, e4);
+		EXPECT_NEAR(tt.distance, tr.dist, 1e-10) << dump(e1, e4, "tip-to-tip");
+		// Depth up to the sum of the tip radii (2 b²/a = 0.005): the maximum is the axis. Deeper,
+		// the maxima form a ring about the axis (azimuth free): the normal's tilt from the axis
+		// is unique, and the oracle's own maximum (another point of the ring) gives it.
+		const double tiltK = std::atan2(std::hypot(tt.normal_W[1], tt.normal_W[2]), std::abs(tt.normal_W[0]));
+		const double tiltO = std::atan2(std::hypot(tr.n[1], tr.n[2]), std::abs(tr.n[0]));
+		if (delta > -5e-3) EXPECT_LT(tiltK, 1e-6) << dump(e1, e4, "tip-to-tip");
+		else if (delta < -5e-3) {
+			EXPECT_GT(tiltO, 0.05) << "the deep tip-to-tip maximum is off the axis";
+			EXPECT_NEAR(tiltK, tiltO, 1e-6) << dump(e1, e4, "tip-to-tip ring");
+		} else EXPECT_LT(tiltK, 2e-3) << dump(e1, e4, "tip-to-tip at the tip radii (flat maximum)");
 	}
 }
 
@@ -417,31 +427,53 @@ TEST(Contact, RegressionFalseDeepOverlapNeedleDisc)
 	Ell e1{Vec3d(0x0p+0, 0x0p+0, 0x0p+0), (Mat3d() << 0x1.35088eee3ee7cp-2, -0x1.76868676c35ddp-2, 0x1.c2c74b45579a4p-1, 0x1.e3e7c675753a4p-1, -0x1.a522cf1014ep-8, -0x1.4e7a30538011ap-2, 0x1.00415f46a6d4p-3, 0x1.dc83a68387227p-1, 0x1.5ffd119e7f41ap-2).finished(), Vec3d(0x1p+0, 0x1p+0, 0x1.b13cf53e0537cp-5)};
 	Ell e2{Vec3d(0x1.05f810869300cp+0, -0x1.5a7ec8ab624ebp-4, -0x1.bcd8b96ffe312p+0), (Mat3d() << -0x1.5e139a92ecc26p-1, 0x1.f145f9d7c13dcp-5, -0x1.7452b30ad9c89p-1, -0x1.4d02118571716p-2, 0x1.bbc75b57a6938p-1, 0x1.8333097f9bc0cp-2, 0x1.4e77062b3f3d3p-1, 0x1.fae8014b96c66p-2, -0x1.2552d526d452ep-1).finished(), Vec3d(0x1.781f2487907ebp+0, 0x1.3850ceb1c54c3p-4, 0x1.3850ceb1c54c3p-4)};
 	const Truth t = oracleContact(e1, e2);
-	EXPECT_NEAR(t.dist, 4.6529725330948096e-11, 1e-15);
+	// two independent methods agree that the pair is apart: the oracle's distance and the
+	// Perram–Wertheim contact function
+	EXPECT_GT(t.dist, 0);
+	EXPECT_FALSE(overlapEllipsoidEllipsoid(e1, e2));
 	for (Accuracy a : { Accuracy::Balanced, Accuracy::Exact }) {
 		const auto r = contactEllipsoidEllipsoid(e1, e2, opts(a));
 		EXPECT_NEAR(r.distance, t.dist, 1e-13) << int(a);
-		EXPECT_FALSE(overlapEllipsoidEllipsoid(e1, e2));
+		EXPECT_GE(r.distance, -1e-13) << "no false deep overlap " << int(a);
 	}
 }
 
-TEST(Contact, PreparedBodiesGiveIdenticalResults)
+// The per-body data every solve uses (contactEllipsoidEllipsoid(e1, e2) prepares both bodies),
+// against independent formulas: the oracle's body-frame support function |S Rᵀn| for M,
+// the curvature radii at the long axis' tip (principalCurvatureRadii) for rhoMin.
+TEST(Contact, PreparedBodyDataMatchesIndependentFormulas)
 {
 	Rng rng(18);
 	for (int k = 0; k < 100; ++k) {
-		Ell        e1 { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1.0, 10) };
-		Ell        sh { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 0.5, 10) };
-		Ell        e2 = placeAt(e1, sh, randomUnit(rng), uniform(rng, -0.1, 0.05) * lref(e1, sh));
-		const auto q1 = prepare(e1), q2 = prepare(e2);
-		for (Accuracy a : { Accuracy::Fast, Accuracy::Balanced, Accuracy::Exact }) {
-			const auto r = contactEllipsoidEllipsoid(e1, e2, opts(a));
-			const auto s = contactEllipsoidEllipsoid(q1, q2, opts(a));
-			EXPECT_EQ(r.distance, s.distance);
-			EXPECT_EQ(r.normal_W, s.normal_W);
-			EXPECT_EQ(r.iterations, s.iterations);
+		const Ell  e { Vec3d::Zero(), randomRotation(rng), randomShape(rng, logUniform(rng, 1e-3, 1e3), 20) };
+		const auto q = prepare(e);
+		ASSERT_TRUE(q.valid);
+		EXPECT_FALSE(q.sphere);
+		const auto o = oracle::fromKernel<LD>(e);
+		for (int j = 0; j < 10; ++j) {
+			const Vec3d              n = randomUnit(rng);
+			const oracle::V3<LD>     m { { LD(n[0]), LD(n[1]), LD(n[2]) } };
+			EXPECT_NEAR(supportDistance(q.M_W, n), double(o.h(m)), 1e-14 * e.s.maxCoeff());
 		}
+		int kmax;
+		e.s.maxCoeff(&kmax);
+		const Vec3d tip = e.R_WB.col(kmax) * e.s[kmax];
+		EXPECT_NEAR(q.rhoMin, principalCurvatureRadii(e, tip)[0], 1e-12 * q.rhoMin);
+		EXPECT_EQ(q.sMax, e.s[kmax]);
+		EXPECT_NEAR(q.trace, e.s.squaredNorm(), 1e-15 * q.trace);
 	}
+	// a sphere: M = r² I exactly whatever the rotation, and the closed form of the distance
+	const Ell  sp { Vec3d(0.1, 0.2, 0.3), randomRotation(rng), Vec3d::Constant(0.7) };
+	const auto q = prepare(sp);
+	EXPECT_TRUE(q.sphere);
+	EXPECT_EQ(q.M_W, Mat3d(Mat3d::Identity() * (0.7 * 0.7)));
 	Ell bad { Vec3d::Zero(), Mat3d::Identity(), Vec3d(1, -1, 1) };
 	EXPECT_FALSE(prepare(bad).valid);
-	EXPECT_EQ(contactEllipsoidEllipsoid(prepare(bad), prepare(bad), opts(Accuracy::Balanced)).status, ContactStatus::Degenerate);
+	EXPECT_EQ(contactEllipsoidEllipsoid(bad.c_W, prepare(bad), bad.c_W, prepare(bad), opts(Accuracy::Balanced)).status, ContactStatus::Degenerate);
+	bad.R_WB(1, 2) = std::numeric_limits<double>::quiet_NaN();
+	bad.s          = Vec3d(1, 1, 1);
+	EXPECT_FALSE(prepare(bad).valid);
+	// a non-finite centre is invalid input too
+	EXPECT_EQ(contactEllipsoidEllipsoid(Vec3d(0, std::numeric_limits<double>::infinity(), 0), prepare(sp), sp.c_W, prepare(sp), opts(Accuracy::Balanced)).status,
+	          ContactStatus::Degenerate);
 }

@@ -192,11 +192,21 @@ template <class T> struct ContactResult {
 	T             distance;  ///< signed: > 0 apart, < 0 overlapping [m]
 	int           iterations = 0;
 	T             residual;  ///< |P(p2 − p1)| at the returned normal [m]
+	/// Support distances at the returned normal: of body 1 along n and of body 2 along −n, from
+	/// their centres (h = |(p − c)·n|, the radius for a sphere; the ScGeom radii) [m]. h1 = 0 for
+	/// a plane, triangle or box.
+	T h1, h2;
 	/// true if distance < 0 (overlap), whatever the status.
 	bool overlapping() const { return distance < T(0); }
 	/// Penetration depth, −distance [m].
 	T penetrationDepth() const { return -distance; }
 };
+
+/// g(n) = n·d − h1 − h2 of eq. (1) for a unit direction n, d = c2 − c1, h1 and h2 the support
+/// distances of body 1 along n and of body 2 along −n: a lower bound of the signed distance
+/// for every n, so g(n) > 0 proves the bodies apart [m]. The test of every pre-filter
+/// (bounding spheres: n = d̂, h = bounding radii; a kept separating normal).
+template <class T> inline T distanceLowerBound(const Vec3<T>& n, const Vec3<T>& d, T h1, T h2) { return dot3(n, d) - h1 - h2; }
 
 namespace detail {
 
@@ -223,11 +233,12 @@ namespace detail {
 			it.n  = n;
 			it.s2 = evalSupport(*M2p, n);
 			if (point1) {
-				it.s1.h = T(0);
+				it.s1.h  = T(0);
+				it.s1.ih = T(0);
 				it.s1.x.setZero();
 			} else
 				it.s1 = evalSupport(*M1p, n);
-			it.g = dot3(n, d) - it.s1.h - it.s2.h;
+			it.g = distanceLowerBound(n, d, it.s1.h, it.s2.h);
 			for (int i = 0; i < 3; ++i) it.grad[i] = d[i] - it.s1.x[i] - it.s2.x[i];
 		}
 		// A of eq. (3) without the g I term: tangent projection of ∇²h1 + ∇²h2.
@@ -243,37 +254,77 @@ namespace detail {
 
 	template <class T> inline T roundingSlack(T scale) { return T(16) * std::numeric_limits<T>::epsilon() * scale; }
 
-	struct MaximiseOut {
+	template <class T> struct MaximiseOut {
 		int  iterations = 0;
 		bool converged  = false;
 		bool separated  = false;
+		T    residual   = -1; // |P ∇g| at the returned iterate if computed (< 0: not)
 	};
 
-	template <class T> inline T tangentialResidual(const Iterate<T>& it) { return (it.grad - it.n.dot(it.grad) * it.n).norm(); }
+	// |P ∇g| = |P (p2 − p1)|, the tangential mismatch of the contact points; gt = P ∇g
+	template <class T> inline T tangentialResidual(const Iterate<T>& it, Vec3<T>& gt)
+	{
+		using std::sqrt;
+		const T gn = dot3(it.n, it.grad);
+		gt         = Vec3<T>(it.grad[0] - gn * it.n[0], it.grad[1] - gn * it.n[1], it.grad[2] - gn * it.n[2]);
+		return sqrt(dot3(gt, gt));
+	}
+	template <class T> inline T tangentialResidual(const Iterate<T>& it)
+	{
+		Vec3<T> gt;
+		return tangentialResidual(it, gt);
+	}
+
+	// The result of an iterate (centres c1, c2).
+	template <class T>
+	inline ContactResult<T> makeResult(ContactStatus status, const Iterate<T>& cur, const Vec3<T>& c1, const Vec3<T>& c2, int iterations, T residual)
+	{
+		ContactResult<T> r;
+		r.status     = status;
+		r.normal_W   = cur.n;
+		r.p1_W       = c1 + cur.s1.x;
+		r.p2_W       = c2 - cur.s2.x;
+		r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
+		r.distance   = cur.g;
+		r.iterations = iterations;
+		r.residual   = residual;
+		r.h1         = cur.s1.h;
+		r.h2         = cur.s2.h;
+		return r;
+	}
 
 	// Safeguarded tangent-plane Newton ascent of g on the unit sphere, eqs. (2)-(3).
 	template <class T>
-	MaximiseOut maximise(const PairProblem<T>& P, Iterate<T>& cur, const ContactOptions<T>& opt, T Lref, int iterBudget)
+	// (res0, gt0: the residual and tangential gradient of the given iterate if the caller has them)
+	MaximiseOut<T> maximise(const PairProblem<T>& P, Iterate<T>& cur, const ContactOptions<T>& opt, T Lref, int iterBudget, T res0 = T(-1),
+	                        const Vec3<T>& gt0 = Vec3<T>::Zero())
 	{
 		using std::abs;
 		using std::max;
 		using std::sqrt;
-		MaximiseOut out;
+		MaximiseOut<T> out;
 		const T     tolAbs = opt.tolerance * Lref;
 		const T     slack  = roundingSlack(P.scale);
 		int         escapes = 0;
 		Iterate<T>  trial;
 		Vec3<T>     t1, t2;
-		T           h11 = 0, h12 = 0, h22 = 0, lastStep = T(1);
+		T           h11 = 0, h12 = 0, h22 = 0, lastStep2 = T(1); // squared length of the last step
 		bool        haveA = false;
 		for (;;) {
+			out.residual = T(-1);
 			if (cur.g > opt.separationMargin) {
 				out.separated = true;
 				return out;
 			}
-			const T       gn = dot3(cur.n, cur.grad);
-			const Vec3<T> gt(cur.grad[0] - gn * cur.n[0], cur.grad[1] - gn * cur.n[1], cur.grad[2] - gn * cur.n[2]);
-			const T       res = sqrt(dot3(gt, gt));
+			Vec3<T> gt;
+			T       res;
+			if (res0 >= T(0)) { // the caller's, for the first iterate
+				res  = res0;
+				gt   = gt0;
+				res0 = T(-1);
+			} else
+				res = tangentialResidual(cur, gt);
+			out.residual      = res;
 			// Converged with A provably positive definite (apart, or depth < ρmin1 + ρmin2): done.
 			if (res <= tolAbs && (cur.g >= T(0) || -cur.g < P.rhoMinSum)) {
 				out.converged = true;
@@ -281,7 +332,7 @@ namespace detail {
 			}
 			if (out.iterations >= iterBudget && res > tolAbs) return out; // budget spent: skip the Hessian
 			// Chord step: after a small step the curvature part of A (and the basis) is reused.
-			if (!(haveA && lastStep < opt.chordAngle)) {
+			if (!(haveA && lastStep2 < opt.chordAngle * opt.chordAngle)) {
 				tangentBasis(cur.n, t1, t2);
 				P.tangentHessian(cur, t1, t2, h11, h12, h22);
 				haveA = true;
@@ -292,9 +343,9 @@ namespace detail {
 			const T       floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
 			// Newton model's predicted increase of g, 1/2 b^T A^-1 b (A positive definite only)
 			const T r1 = dot3(t1, gt), r2 = dot3(t2, gt);
-			const T detA = a * c - b * b;
-			const T gain = (lmin > T(0)) ? T(0.5) * (c * r1 * r1 - T(2) * b * r1 * r2 + a * r2 * r2) / detA : std::numeric_limits<T>::infinity();
-			if (res <= tolAbs || gain <= tolAbs * opt.tolerance) {
+			// (gain ≤ tol, written without the division: detA > 0 when lmin > 0)
+			const bool gainSmall = lmin > T(0) && T(0.5) * (c * r1 * r1 - T(2) * b * r1 * r2 + a * r2 * r2) <= tolAbs * opt.tolerance * (a * c - b * b);
+			if (res <= tolAbs || gainSmall) {
 				if (lmin >= -floorA || escapes >= 2 || out.iterations >= iterBudget) {
 					out.converged = true;
 					return out;
@@ -311,9 +362,10 @@ namespace detail {
 					for (int sgn = -1; sgn <= 1 && !escaped; sgn += 2) {
 						P.eval((cur.n + T(sgn) * th * w).normalized(), trial);
 						if (trial.g > cur.g + slack) {
-							cur     = trial;
-							escaped = true;
-							haveA   = false;
+							cur          = trial;
+							escaped      = true;
+							haveA        = false;
+							out.residual = T(-1);
 						}
 					}
 				++out.iterations;
@@ -326,10 +378,13 @@ namespace detail {
 			if (out.iterations >= iterBudget) return out;
 			const T       shift = (lmin < floorA) ? floorA - lmin : T(0);
 			const T       as = a + shift, cs = c + shift;
-			const T       det = as * cs - b * b;
-			Vec2<T>       u((cs * r1 - b * r2) / det, (as * r2 - b * r1) / det);
-			const T       un = u.norm();
-			if (!(un <= opt.trustRadius)) u *= opt.trustRadius / un; // also catches NaN
+			const T       idet = T(1) / (as * cs - b * b);
+			Vec2<T>       u((cs * r1 - b * r2) * idet, (as * r2 - b * r1) * idet);
+			T             un2 = u.squaredNorm();
+			if (!(un2 <= opt.trustRadius * opt.trustRadius)) { // also catches NaN
+				u *= opt.trustRadius / sqrt(un2);
+				un2 = opt.trustRadius * opt.trustRadius;
+			}
 			if (!u.allFinite()) u = Vec2<T>(r1, r2) * (opt.trustRadius / max(res, std::numeric_limits<T>::min()));
 			T    step     = T(1);
 			bool accepted = false;
@@ -339,8 +394,8 @@ namespace detail {
 				const T       im = T(1) / sqrt(dot3(nt, nt));
 				P.eval(Vec3<T>(nt[0] * im, nt[1] * im, nt[2] * im), trial);
 				if (trial.g >= cur.g - slack) {
-					accepted = true;
-					lastStep = step * u.norm();
+					accepted  = true;
+					lastStep2 = step * step * un2;
 					break;
 				}
 			}
@@ -415,6 +470,7 @@ namespace detail {
 		r.p1_W = r.p2_W = r.point_W = Vec3<T>::Constant(nan);
 		r.distance                  = nan;
 		r.residual                  = nan;
+		r.h1 = r.h2                 = nan;
 		return r;
 	}
 
@@ -425,61 +481,25 @@ template <class T>
 ContactFunctionResult<T> perramWertheim(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, bool decideOnly = true, int maxIterations = 60);
 
 namespace detail {
-	// Per-body solver data without the ellipsoid itself (the public PreparedEllipsoid holds both).
-	template <class T> struct BodyData {
-		Mat3<T> M;
-		T       trace, sMin, sMax, rhoMin;
-	};
-	template <class T> inline void bodyData(const Ellipsoid<T>& e, BodyData<T>& b)
-	{
-		b.M      = shapeMatrix(e);
-		b.trace  = e.s[0] * e.s[0] + e.s[1] * e.s[1] + e.s[2] * e.s[2];
-		b.sMin   = std::min(e.s[0], std::min(e.s[1], e.s[2]));
-		b.sMax   = std::max(e.s[0], std::max(e.s[1], e.s[2]));
-		b.rhoMin = b.sMin * b.sMin / b.sMax;
-	}
 	template <class T>
-	ContactResult<T> contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, const BodyData<T>& q1, const BodyData<T>& q2,
+	ContactResult<T> contactCore(const Vec3<T>& c1, const PreparedEllipsoid<T>& q1, const Vec3<T>& c2, const PreparedEllipsoid<T>& q2,
 	                             const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W);
 } // namespace detail
 
-/// An ellipsoid with the per-body quantities of the solver precomputed (shape matrix, its
-/// trace, extreme semi-axes, smallest curvature radius, validity). Prepare each body once per
-/// time step and reuse it for all its contacts: saves ~15 % of a warm solve.
-template <class T> struct PreparedEllipsoid {
-	Ellipsoid<T> e;
-	Mat3<T>      M_W;    ///< R S² Rᵀ
-	T            trace;  ///< tr M = Σ s_i²
-	T            sMin;   ///< smallest semi-axis
-	T            sMax;   ///< largest semi-axis (bounding radius)
-	T            rhoMin; ///< smallest curvature radius s_min²/s_max
-	bool         valid;  ///< finite numbers, semi-axes > 0
-};
+/// Two spheres (centres, radii): closed form, the maximiser of (1) is the centre line. Status
+/// Separated beyond opt.separationMargin, Degenerate for coincident centres (normal +x).
+template <class T> ContactResult<T> contactSphereSphere(const Vec3<T>& c1, T r1, const Vec3<T>& c2, T r2, const ContactOptions<T>& opt);
 
-template <class T> inline PreparedEllipsoid<T> prepare(const Ellipsoid<T>& e)
-{
-	PreparedEllipsoid<T> q;
-	detail::BodyData<T>  b;
-	detail::bodyData(e, b);
-	q.e      = e;
-	q.valid  = detail::validEllipsoid(e);
-	q.M_W    = b.M;
-	q.trace  = b.trace;
-	q.sMin   = b.sMin;
-	q.sMax   = b.sMax;
-	q.rhoMin = b.rhoMin;
-	return q;
-}
-
-
-/// Signed distance / common normal of two prepared ellipsoids (see the header comment).
+/// Signed distance / common normal of two prepared ellipsoids with centres c1, c2 (see the
+/// header comment). Two spheres (PreparedEllipsoid::sphere) get the closed form, no Newton step.
 template <class T>
-ContactResult<T> contactEllipsoidEllipsoid(const PreparedEllipsoid<T>& q1, const PreparedEllipsoid<T>& q2, const ContactOptions<T>& opt,
-                                           const Vec3<T>* warmNormal_W = nullptr)
+ContactResult<T> contactEllipsoidEllipsoid(const Vec3<T>& c1_W, const PreparedEllipsoid<T>& q1, const Vec3<T>& c2_W, const PreparedEllipsoid<T>& q2,
+                                           const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W = nullptr)
 {
-	if (!q1.valid || !q2.valid) return detail::invalidResult<T>();
-	const detail::BodyData<T> b1 { q1.M_W, q1.trace, q1.sMin, q1.sMax, q1.rhoMin }, b2 { q2.M_W, q2.trace, q2.sMin, q2.sMax, q2.rhoMin };
-	return detail::contactCore(q1.e, q2.e, b1, b2, opt, warmNormal_W);
+	using std::isfinite;
+	if (!q1.valid || !q2.valid || !isfinite(c1_W[0] + c1_W[1] + c1_W[2] + c2_W[0] + c2_W[1] + c2_W[2])) return detail::invalidResult<T>();
+	if (q1.sphere && q2.sphere) return contactSphereSphere(c1_W, q1.s[0], c2_W, q2.s[0], opt);
+	return detail::contactCore(c1_W, q1, c2_W, q2, opt, warmNormal_W);
 }
 
 /// Signed distance / common normal of two ellipsoids (see the header comment).
@@ -487,22 +507,41 @@ template <class T>
 ContactResult<T> contactEllipsoidEllipsoid(
         const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W = nullptr)
 {
-	if (!detail::validEllipsoid(e1) || !detail::validEllipsoid(e2)) return detail::invalidResult<T>();
-	detail::BodyData<T> b1, b2;
-	detail::bodyData(e1, b1);
-	detail::bodyData(e2, b2);
-	return detail::contactCore(e1, e2, b1, b2, opt, warmNormal_W);
+	return contactEllipsoidEllipsoid(e1.c_W, prepare(e1), e2.c_W, prepare(e2), opt, warmNormal_W);
+}
+
+template <class T> ContactResult<T> contactSphereSphere(const Vec3<T>& c1, T r1, const Vec3<T>& c2, T r2, const ContactOptions<T>& opt)
+{
+	const Vec3<T> d  = c2 - c1;
+	const T       dn = d.norm();
+	ContactResult<T> r;
+	if (!(dn > opt.coincidentCentreTolerance * std::min(r1, r2))) { // coincident: any normal; the sign convention's
+		r.status   = ContactStatus::Degenerate;
+		r.normal_W = Vec3<T>(T(1), T(0), T(0));
+	} else {
+		r.normal_W = d / dn;
+		r.status   = (dn - r1 - r2 > opt.separationMargin) ? ContactStatus::Separated : ContactStatus::Converged;
+	}
+	r.distance   = dn - r1 - r2;
+	r.p1_W       = c1 + r1 * r.normal_W;
+	r.p2_W       = c2 - r2 * r.normal_W;
+	r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
+	r.iterations = 0;
+	r.residual   = T(0);
+	r.h1         = r1;
+	r.h2         = r2;
+	return r;
 }
 
 template <class T>
-ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, const BodyData<T>& q1, const BodyData<T>& q2,
+ContactResult<T> detail::contactCore(const Vec3<T>& c1, const PreparedEllipsoid<T>& q1, const Vec3<T>& c2, const PreparedEllipsoid<T>& q2,
                                      const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W)
 {
 	using std::sqrt;
 	detail::PairProblem<T> P;
-	P.d              = e2.c_W - e1.c_W;
-	P.M1p            = &q1.M;
-	P.M2p            = &q2.M;
+	P.d              = c2 - c1;
+	P.M1p            = &q1.M_W;
+	P.M2p            = &q2.M_W;
 	P.tr1            = q1.trace;
 	P.tr2            = q2.trace;
 	const T R1       = q1.sMax, R2 = q2.sMax;
@@ -513,11 +552,12 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 	const bool coinc = !(dn > opt.coincidentCentreTolerance * Lref);
 
 	detail::Iterate<T>    cur;
-	detail::MaximiseOut   mo;
+	detail::MaximiseOut<T> mo;
 	bool                  cold = true;
 	detail::Seeds<T>      S;
 	ContactStatus         status;
-	const bool hasWarm   = warmNormal_W && warmNormal_W->allFinite() && warmNormal_W->norm() > T(0);
+	const T    warm2     = warmNormal_W ? warmNormal_W->squaredNorm() : T(0);
+	const bool hasWarm   = warm2 > T(0) && warm2 < std::numeric_limits<T>::infinity(); // finite, non-zero
 	bool       proveApart = !coinc && dn - R1 - R2 > opt.separationMargin; // bounding spheres apart: g(d̂) ≥ |d| − R1 − R2
 	if (!coinc && (proveApart || !hasWarm)) {
 		// Cold start: the centre line first. g(d̂) is a lower bound of the distance (1), so
@@ -526,18 +566,30 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 		P.eval(P.d / dn, cur);
 		proveApart = proveApart || cur.g > opt.separationMargin;
 	}
+	T       warmRes = T(-1); // residual of the warm start, if computed
+	Vec3<T> warmGt;
 	if (proveApart) {
 		mo.separated = true;
 	} else {
 		if (hasWarm) {
 			cold = false;
-			P.eval(warmNormal_W->normalized(), cur);
+			const T iw = T(1) / sqrt(warm2);
+			P.eval(Vec3<T>((*warmNormal_W)[0] * iw, (*warmNormal_W)[1] * iw, (*warmNormal_W)[2] * iw), cur);
 			if (!coinc && warmNormal_W->dot(P.d) <= T(0)) { // implausible warm normal: try the centre line
 				detail::Iterate<T> alt;
 				P.eval(P.d / dn, alt);
 				if (alt.g > cur.g) cur = alt;
 			}
+			// A warm start that already passes maximise()'s first convergence test needs no Newton
+			// step (a settled contact): the same test here, without the call.
+			if (!coinc && !(cur.g > opt.separationMargin)) {
+				warmRes = detail::tangentialResidual(cur, warmGt);
+				if (warmRes <= opt.tolerance * Lref && (cur.g >= T(0) || -cur.g < P.rhoMinSum)
+				    && !(opt.certifyOverlap && cur.g < T(0) && -cur.g > opt.restartDepthRatio * P.rhoMinSum))
+					return detail::makeResult(ContactStatus::Converged, cur, c1, c2, 0, warmRes);
+			}
 		} else {
+			const Ellipsoid<T> e1 { c1, q1.R_WB, q1.s }, e2 { c2, q2.R_WB, q2.s };
 			if (!coinc) detail::ellipsoidSeeds(P, e1, e2, false, S);
 			int first = S.count;
 			detail::Iterate<T> tmp;
@@ -557,7 +609,7 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 			}
 		}
 		const int budget = cold ? std::max(opt.maxIterations, opt.maxIterationsCold) : opt.maxIterations;
-		mo               = detail::maximise(P, cur, opt, Lref, budget);
+		mo               = detail::maximise(P, cur, opt, Lref, budget, warmRes, warmGt);
 		if (cold && !mo.separated && -cur.g > opt.restartDepthRatio * P.rhoMinSum && opt.restarts > 0) {
 			// Non-convex case: further runs from the best remaining distinct seeds.
 			std::array<Vec3<T>, 12> used;
@@ -576,31 +628,33 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 				P.eval(S.n[bi], alt);
 				used[nUsed++] = S.n[bi];
 				S.g[bi]       = -std::numeric_limits<T>::infinity();
-				detail::MaximiseOut mo2 = detail::maximise(P, alt, opt, Lref, budget);
+				detail::MaximiseOut<T> mo2 = detail::maximise(P, alt, opt, Lref, budget);
 				mo.iterations += mo2.iterations;
 				used[nUsed++] = alt.n;
 				if (alt.g > cur.g) {
 					cur          = alt;
 					mo.converged = mo2.converged;
 					mo.separated = mo2.separated;
+					mo.residual  = mo2.residual;
 				}
 				if (nUsed + 2 > 12) break;
 			}
 		}
 	}
 	if (opt.certifyOverlap && !mo.separated && !coinc && cur.g < T(0) && -cur.g > opt.restartDepthRatio * P.rhoMinSum) {
-		const ContactFunctionResult<T> pw = perramWertheim(e1, e2, false, 60);
+		const ContactFunctionResult<T> pw = perramWertheim(Ellipsoid<T> { c1, q1.R_WB, q1.s }, Ellipsoid<T> { c2, q2.R_WB, q2.s }, false, 60);
 		if (!pw.overlap) { // the maximum found is a local one: restart from the Perram–Wertheim normal
 			const Mat3<T>      C = (T(1) - pw.lambda) * P.M1() + pw.lambda * P.M2();
 			detail::Iterate<T> alt;
 			P.eval((C.inverse() * P.d).normalized(), alt);
 			const int                 budget = std::max(opt.maxIterations, opt.maxIterationsCold);
-			const detail::MaximiseOut mo2    = detail::maximise(P, alt, opt, Lref, budget);
+			const detail::MaximiseOut<T> mo2 = detail::maximise(P, alt, opt, Lref, budget);
 			mo.iterations += mo2.iterations;
 			if (alt.g > cur.g) {
 				cur          = alt;
 				mo.converged = mo2.converged;
 				mo.separated = mo2.separated;
+				mo.residual  = mo2.residual;
 			}
 		}
 	}
@@ -609,46 +663,59 @@ ContactResult<T> detail::contactCore(const Ellipsoid<T>& e1, const Ellipsoid<T>&
 	else status = mo.converged ? ContactStatus::Converged : ContactStatus::IterationCap;
 	if (coinc && dn == T(0)) {
 		const Vec3<T> n2 = detail::signConvention(cur.n);
-		if (n2.dot(cur.n) < T(0)) P.eval(n2, cur);
+		if (n2.dot(cur.n) < T(0)) {
+			P.eval(n2, cur);
+			mo.residual = T(-1);
+		}
 	}
-	ContactResult<T> r;
-	r.status     = status;
-	r.normal_W   = cur.n;
-	r.p1_W       = e1.c_W + cur.s1.x;
-	r.p2_W       = e2.c_W - cur.s2.x;
-	r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
-	r.distance   = cur.g;
-	r.iterations = mo.iterations;
-	r.residual   = detail::tangentialResidual(cur);
-	return r;
+	// the solver's last residual if it was computed at the returned iterate
+	return detail::makeResult(status, cur, c1, c2, mo.iterations,
+	                          (mo.residual >= T(0) && !mo.separated) ? mo.residual : detail::tangentialResidual(cur));
 }
 
-/// Sphere (body 1) – ellipsoid: the general solver with equal axes (identical results).
+/// Sphere (body 1, centre c_W, radius) – prepared ellipsoid (centre cE_W): the general solver
+/// with equal axes for the sphere.
+template <class T>
+ContactResult<T> contactSphereEllipsoid(const Vec3<T>& c_W, T radius, const Vec3<T>& cE_W, const PreparedEllipsoid<T>& q, const ContactOptions<T>& opt,
+                                        const Vec3<T>* warmNormal_W = nullptr)
+{
+	return contactEllipsoidEllipsoid(c_W, prepare(Mat3<T>(Mat3<T>::Identity()), Vec3<T>(Vec3<T>::Constant(radius))), cE_W, q, opt, warmNormal_W);
+}
+
+/// Sphere (body 1) – ellipsoid.
 template <class T>
 ContactResult<T> contactSphereEllipsoid(
         const detail::NoDeduce<Vec3<T>>& c_W, detail::NoDeduce<T> radius, const Ellipsoid<T>& e, const ContactOptions<T>& opt, const Vec3<T>* warmNormal_W = nullptr)
 {
-	const Ellipsoid<T> s { c_W, Mat3<T>::Identity(), Vec3<T>::Constant(radius) };
-	return contactEllipsoidEllipsoid(s, e, opt, warmNormal_W);
+	return contactSphereEllipsoid(Vec3<T>(c_W), T(radius), e.c_W, prepare(e), opt, warmNormal_W);
 }
 
-/// Plane (body 1, half-space behind the plane) – ellipsoid, closed form.
+/// Plane (body 1, half-space behind the plane) – prepared ellipsoid (centre c_W), closed form.
 /// planeNormal_W: unit, pointing to the side where the ellipsoid is; normal_W = planeNormal_W.
-template <class T> ContactResult<T> contactPlaneEllipsoid(const detail::NoDeduce<Vec3<T>>& planePoint_W, const detail::NoDeduce<Vec3<T>>& planeNormal_W, const Ellipsoid<T>& e)
+template <class T>
+ContactResult<T> contactPlaneEllipsoid(const Vec3<T>& planePoint_W, const Vec3<T>& planeNormal_W, const Vec3<T>& c_W, const PreparedEllipsoid<T>& q)
 {
-	if (!detail::validEllipsoid(e) || !planePoint_W.allFinite() || !planeNormal_W.allFinite()) return detail::invalidResult<T>();
+	if (!q.valid || !c_W.allFinite() || !planePoint_W.allFinite() || !planeNormal_W.allFinite()) return detail::invalidResult<T>();
 	const Vec3<T>        n  = planeNormal_W.normalized();
-	const SupportData<T> sd = evalSupport(shapeMatrix(e), n);
+	const SupportData<T> sd = evalSupport(q.M_W, n);
 	ContactResult<T>     r;
 	r.status     = ContactStatus::Converged;
 	r.normal_W   = n;
-	r.distance   = n.dot(e.c_W - planePoint_W) - sd.h;
-	r.p2_W       = e.c_W - sd.x;
+	r.distance   = n.dot(c_W - planePoint_W) - sd.h;
+	r.p2_W       = c_W - sd.x;
 	r.p1_W       = r.p2_W - r.distance * n;
 	r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
 	r.iterations = 0;
 	r.residual   = T(0);
+	r.h1         = T(0);
+	r.h2         = sd.h;
 	return r;
+}
+
+/// Plane (body 1) – ellipsoid, closed form (see above).
+template <class T> ContactResult<T> contactPlaneEllipsoid(const detail::NoDeduce<Vec3<T>>& planePoint_W, const detail::NoDeduce<Vec3<T>>& planeNormal_W, const Ellipsoid<T>& e)
+{
+	return contactPlaneEllipsoid(Vec3<T>(planePoint_W), Vec3<T>(planeNormal_W), e.c_W, prepare(e));
 }
 
 } // namespace kernel

@@ -20,6 +20,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -45,16 +46,16 @@ template <class T> struct Ellipsoid {
 
 /// Value and gradient of the support function at one direction.
 template <class T> struct SupportData {
-	T       h; ///< h(n) = sqrt(n^T M n) [m·|n|]
-	Vec3<T> x; ///< ∇h(n) = M n / h: support point minus centre [m]
+	T       h;  ///< h(n) = sqrt(n^T M n) [m·|n|]
+	T       ih; ///< 1 / h (the Hessian needs it again)
+	Vec3<T> x;  ///< ∇h(n) = M n / h: support point minus centre [m]
 };
 
 /// World-frame shape matrix M_W = R S^2 R^T (symmetric positive definite).
-template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e)
+template <class T> inline Mat3<T> shapeMatrix(const Mat3<T>& R, const Vec3<T>& s)
 {
 	// written out: Eigen's generic 3×3 products are not inlined at -O2 and dominate a warm solve
-	const Mat3<T>& R  = e.R_WB;
-	const T        s0 = e.s[0] * e.s[0], s1 = e.s[1] * e.s[1], s2 = e.s[2] * e.s[2];
+	const T        s0 = s[0] * s[0], s1 = s[1] * s[1], s2 = s[2] * s[2];
 	const T        a0 = R(0, 0) * s0, b0 = R(0, 1) * s1, c0 = R(0, 2) * s2;
 	const T        a1 = R(1, 0) * s0, b1 = R(1, 1) * s1, c1 = R(1, 2) * s2;
 	const T        a2 = R(2, 0) * s0, b2 = R(2, 1) * s1, c2 = R(2, 2) * s2;
@@ -74,6 +75,9 @@ template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e)
 	return M;
 }
 
+/// Shape matrix of an ellipsoid.
+template <class T> inline Mat3<T> shapeMatrix(const Ellipsoid<T>& e) { return shapeMatrix(e.R_WB, e.s); }
+
 /// a·b written out (hot path; see shapeMatrix).
 template <class T> inline T dot3(const Vec3<T>& a, const Vec3<T>& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
@@ -90,6 +94,14 @@ template <class T> inline Mat3<T> shapeMatrixSqrt(const Ellipsoid<T>& e)
 	return e.R_WB * e.s.asDiagonal() * e.R_WB.transpose();
 }
 
+/// Support distance h(n) = sqrt(nᵀ M n) for a precomputed shape matrix, without the gradient
+/// (bitwise the h of evalSupport) [m·|n|]. The one formula every pre-filter uses.
+template <class T> inline T supportDistance(const Mat3<T>& M_W, const Vec3<T>& n_W)
+{
+	using std::sqrt;
+	return sqrt(dot3(n_W, mul3(M_W, n_W)));
+}
+
 /// Support function h and its gradient x = M n / h for a precomputed M.
 template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const Vec3<T>& n_W)
 {
@@ -97,13 +109,13 @@ template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const V
 	const Vec3<T> Mn = mul3(M_W, n_W);
 	const T       h  = sqrt(dot3(n_W, Mn));
 	const T       ih = T(1) / h;
-	return SupportData<T> { h, Vec3<T>(Mn[0] * ih, Mn[1] * ih, Mn[2] * ih) };
+	return SupportData<T> { h, ih, Vec3<T>(Mn[0] * ih, Mn[1] * ih, Mn[2] * ih) };
 }
 
 /// Hessian of h at the direction where `sd` was evaluated: (M - x x^T) / h.
 template <class T> inline Mat3<T> supportHessian(const Mat3<T>& M_W, const SupportData<T>& sd)
 {
-	return (M_W - sd.x * sd.x.transpose()) * (T(1) / sd.h);
+	return (M_W - sd.x * sd.x.transpose()) * sd.ih;
 }
 
 /// Tangent-plane projection of the Hessian, tᵢᵀ ∇²h tⱼ for an orthonormal pair (t1, t2)
@@ -112,7 +124,7 @@ template <class T>
 inline void addTangentHessian(const Mat3<T>& M_W, const SupportData<T>& sd, const Vec3<T>& t1, const Vec3<T>& t2, T& a11, T& a12, T& a22)
 {
 	const Vec3<T> Mt1 = mul3(M_W, t1), Mt2 = mul3(M_W, t2);
-	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = T(1) / sd.h;
+	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = sd.ih;
 	a11 += (dot3(t1, Mt1) - x1 * x1) * ih;
 	a12 += (dot3(t1, Mt2) - x1 * x2) * ih;
 	a22 += (dot3(t2, Mt2) - x2 * x2) * ih;
@@ -124,7 +136,7 @@ inline void addTangentHessianTrace(const Mat3<T>& M_W, T traceM, const SupportDa
                                    T& a12, T& a22)
 {
 	const Vec3<T> Mt1 = mul3(M_W, t1);
-	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = T(1) / sd.h;
+	const T       x1 = dot3(sd.x, t1), x2 = dot3(sd.x, t2), ih = sd.ih;
 	const T       m11 = dot3(t1, Mt1), m12 = dot3(t2, Mt1), m22 = traceM - sd.h * sd.h - m11;
 	a11 += (m11 - x1 * x1) * ih;
 	a12 += (m12 - x1 * x2) * ih;
@@ -156,15 +168,68 @@ template <class T> inline Mat3<T> supportHessian(const Ellipsoid<T>& e, const Ve
 	return supportHessian(M, evalSupport(M, n_W));
 }
 
-/// Half-extents of the world axis-aligned bounding box: sqrt(sum_j (R_ij s_j)^2)
-/// (= h(e_i), exact: every face of the box touches the ellipsoid).
-template <class T> inline Vec3<T> aabbHalfExtents(const Ellipsoid<T>& e)
+/// Half-extents of the world axis-aligned bounding box from the shape matrix: h(e_i) =
+/// sqrt(M_ii) = sqrt(sum_j (R_ij s_j)^2) (exact: every face of the box touches the ellipsoid).
+template <class T> inline Vec3<T> aabbHalfExtents(const Mat3<T>& M_W)
 {
-	return (e.R_WB * e.s.asDiagonal()).rowwise().norm();
+	using std::sqrt;
+	return Vec3<T>(sqrt(M_W(0, 0)), sqrt(M_W(1, 1)), sqrt(M_W(2, 2)));
 }
 
-/// Radius of the smallest centred bounding sphere (largest semi-axis).
-template <class T> inline T boundingRadius(const Ellipsoid<T>& e) { return e.s.maxCoeff(); }
+/// Half-extents of the world axis-aligned bounding box of an ellipsoid.
+template <class T> inline Vec3<T> aabbHalfExtents(const Ellipsoid<T>& e) { return aabbHalfExtents(shapeMatrix(e)); }
+
+/// Radius of the smallest centred bounding sphere (largest semi-axis) [m].
+template <class T> inline T boundingRadius(const Vec3<T>& s) { return std::max(s[0], std::max(s[1], s[2])); }
+template <class T> inline T boundingRadius(const Ellipsoid<T>& e) { return boundingRadius(e.s); }
+
+/// All semi-axes equal: the ellipsoid is a sphere (support distance s for every n, M = s² I).
+template <class T> inline bool isSphere(const Vec3<T>& s) { return s[0] == s[1] && s[1] == s[2]; }
+
+/// Per-body quantities of the contact solver that depend on the orientation and the
+/// semi-axes only, not on the centre. Prepare each body once per time step and reuse it
+/// for all its contacts (contactEllipsoidEllipsoid(c1, q1, c2, q2, ...), Contact.hpp).
+template <class T> struct PreparedEllipsoid {
+	Mat3<T> R_WB;   ///< rotation body -> world
+	Vec3<T> s;      ///< semi-axes [m]
+	Mat3<T> M_W;    ///< shape matrix R S² Rᵀ (s² I exactly for a sphere) [m²]
+	T       trace;  ///< tr M = Σ s_i² [m²]
+	T       sMin;   ///< smallest semi-axis [m]
+	T       sMax;   ///< largest semi-axis (bounding radius) [m]
+	T       rhoMin; ///< smallest curvature radius s_min²/s_max [m]
+	bool    sphere; ///< all semi-axes equal
+	bool    valid;  ///< finite numbers, semi-axes > 0
+};
+
+/// Re-orient prepared data in place: the same as q = prepare(R_WB, q.s), without recomputing
+/// what depends on the semi-axes only (a body prepared again each time step).
+template <class T> inline void reorient(PreparedEllipsoid<T>& q, const Mat3<T>& R_WB)
+{
+	using std::isfinite;
+	const Vec3<T>& s = q.s;
+	q.R_WB           = R_WB;
+	if (q.sphere) {
+		q.M_W = Mat3<T>::Identity() * (s[0] * s[0]);
+	} else
+		q.M_W = shapeMatrix(R_WB, s);
+	// one sum: any NaN or Inf among the 12 numbers makes it non-finite
+	q.valid = isfinite(s[0] + s[1] + s[2] + R_WB.sum()) && q.sMin > T(0);
+}
+
+template <class T> inline PreparedEllipsoid<T> prepare(const Mat3<T>& R_WB, const Vec3<T>& s)
+{
+	PreparedEllipsoid<T> q;
+	q.s      = s;
+	q.sphere = isSphere(s);
+	q.trace  = s[0] * s[0] + s[1] * s[1] + s[2] * s[2];
+	q.sMin   = std::min(s[0], std::min(s[1], s[2]));
+	q.sMax   = boundingRadius(s);
+	q.rhoMin = q.sMin * q.sMin / q.sMax;
+	reorient(q, R_WB);
+	return q;
+}
+
+template <class T> inline PreparedEllipsoid<T> prepare(const Ellipsoid<T>& e) { return prepare(e.R_WB, e.s); }
 
 /// Volume 4/3 π a b c [m^3].
 template <class T> inline T volume(const Vec3<T>& s)

@@ -73,11 +73,18 @@ template <class T> bool overlapEllipsoidEllipsoid(const Ellipsoid<T>& e1, const 
 	return perramWertheim(e1, e2, true, 60).overlap;
 }
 
+/// Pre-filter: two spheres of radii r1, r2 with centres d = c2 − c1 apart are closer than
+/// margin [m] (false proves two bodies inside them apart).
+template <class T> inline bool boundingSpheresOverlap(const Vec3<T>& d, T r1, T r2, T margin = T(0))
+{
+	const T r = r1 + r2 + margin;
+	return d.squaredNorm() <= r * r;
+}
+
 /// Pre-filter: bounding spheres (radius = largest semi-axis) closer than margin [m].
 template <class T> bool boundingSpheresOverlap(const Ellipsoid<T>& e1, const Ellipsoid<T>& e2, T margin = T(0))
 {
-	const T r = boundingRadius(e1) + boundingRadius(e2) + margin;
-	return (e2.c_W - e1.c_W).squaredNorm() <= r * r;
+	return boundingSpheresOverlap(Vec3<T>(e2.c_W - e1.c_W), boundingRadius(e1), boundingRadius(e2), margin);
 }
 
 /// Pre-filter: world axis-aligned boxes (tight, aabbHalfExtents) closer than margin [m].

@@ -132,7 +132,7 @@ namespace detail {
 					if (tmp.g > cur.g) cur = tmp;
 				}
 				if (S.count == 0) continue;
-				MaximiseOut mo = maximise(P, cur, opt, Lref, opt.maxIterations);
+				MaximiseOut<T> mo = maximise(P, cur, opt, Lref, opt.maxIterations);
 				iters += mo.iterations;
 				const T before = best;
 				consider(cur.n, tangentialResidual(cur));
@@ -150,10 +150,23 @@ namespace detail {
 		r.point_W    = T(0.5) * (r.p1_W + r.p2_W);
 		r.iterations = iters;
 		r.residual   = bestRes;
+		r.h1         = T(0);
+		r.h2         = sd.h;
 		return r;
 	}
 
 } // namespace detail
+
+/// Radius of the bounding sphere of a box about its centre (half its diagonal) [m].
+template <class T> inline T boxBoundingRadius(const Vec3<T>& halfExtents) { return halfExtents.norm(); }
+
+/// Bounding sphere of a triangle about its centroid: (centre, radius of the farthest vertex) [m].
+template <class T> inline void triangleBoundingSphere(const Vec3<T>& v0, const Vec3<T>& v1, const Vec3<T>& v2, Vec3<T>& centre, T& radius)
+{
+	using std::sqrt;
+	centre = (v0 + v1 + v2) / T(3);
+	radius = sqrt(std::max({ (v0 - centre).squaredNorm(), (v1 - centre).squaredNorm(), (v2 - centre).squaredNorm() }));
+}
 
 /// Two-sided triangle (body 1) – ellipsoid: face, edge and vertex regions.
 /// normal_W from the triangle to the ellipsoid.  A zero-area triangle is treated as its edges.
