@@ -38,6 +38,12 @@ void Ellipsoid::postLoad(Ellipsoid&)
 	if (!(std::isnan(semiAxes[0]) && std::isnan(semiAxes[1]) && std::isnan(semiAxes[2]))) checkSemiAxes(semiAxes);
 }
 
+__attribute__((noinline)) void Ellipsoid::prepareLocal(const Quaternionr& ori, Prepared& local) const
+{
+	// a sphere's frame is arbitrary: the identity (no rotation matrix to build)
+	local = ellipack::kernel::prepare(isSphere() ? Matrix3r(Matrix3r::Identity()) : Matrix3r(ori.toRotationMatrix()), semiAxes);
+}
+
 void Ellipsoid::pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::python::dict& kw)
 {
 	namespace py = ::boost::python;
@@ -62,20 +68,25 @@ void Ellipsoid::pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::py
 
 namespace {
 	// Centre and half-extents of the ellipsoid's exact box in the collider's frame
-	// (unsheared in periodic cells, world otherwise). One out-of-line function for the
-	// bound functor and the guard, so that both compute bitwise the same box.
-	__attribute__((noinline)) void tightBox(
-	        const Scene* scene, const Vector3r& semiAxes, const Vector3r& pos, const Quaternionr& ori, Vector3r& c, Vector3r& half)
+	// (unsheared in periodic cells, world otherwise): h_i = sqrt(M_ii) of the shape matrix
+	// (r for a sphere, whatever the orientation). One out-of-line function for the bound
+	// functor and the guard, so that both compute bitwise the same box.
+	__attribute__((noinline)) void tightBox(const Scene* scene, const Ellipsoid& e, const Vector3r& pos, const Quaternionr& ori, Vector3r& c, Vector3r& half)
 	{
+		namespace kernel = ellipack::kernel;
 		if (!scene->isPeriodic) {
-			c    = pos;
-			half = ellipack::kernel::aabbHalfExtents(ellipack::kernel::Ellipsoid<Real> { pos, ori.toRotationMatrix(), semiAxes });
+			c = pos;
+			if (e.isSphere()) {
+				half = Vector3r::Constant(e.semiAxes[0]);
+				return;
+			}
+			Ellipsoid::Prepared local;
+			half = kernel::aabbHalfExtents(e.preparedAt(ori, local).M_W);
 			return;
 		}
 		// the kernel's formula holds for any linear map of the ellipsoid, shear included
 		c    = scene->cell->unshearPt(pos);
-		half = ellipack::kernel::aabbHalfExtents(
-		        ellipack::kernel::Ellipsoid<Real> { c, scene->cell->getUnshearTrsf() * ori.toRotationMatrix(), semiAxes });
+		half = kernel::aabbHalfExtents(kernel::Ellipsoid<Real> { c, scene->cell->getUnshearTrsf() * ori.toRotationMatrix(), e.semiAxes });
 	}
 }
 
@@ -115,7 +126,7 @@ void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, 
 		}
 		half = M.rowwise().norm() * e->semiAxes.maxCoeff();
 	} else {
-		tightBox(scene, e->semiAxes, se3.position, se3.orientation, c, half);
+		tightBox(scene, *e, se3.position, se3.orientation, c, half);
 	}
 	half *= scale;
 	aabb->min = c - half;
@@ -124,21 +135,25 @@ void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, 
 
 void EllipsoidBoundGuard::action()
 {
-	if (scene->doSort) return; // the collider runs in this step anyway
 	const int ellipsoidIndex = Ellipsoid::getClassIndexStatic();
+	bool      sort           = scene->doSort; // the collider runs in this step anyway: no box test
 	for (const auto& b : *scene->bodies) {
-		if (!b || !b->bound || !b->shape || b->shape->getClassIndex() != ellipsoidIndex) continue;
-		const Ellipsoid* e = static_cast<const Ellipsoid*>(b->shape.get());
-		Vector3r         c, half;
-		tightBox(scene, e->semiAxes, b->state->pos, b->state->ori, c, half);
+		if (!b || !b->shape || b->shape->getClassIndex() != ellipsoidIndex) continue;
+		Ellipsoid* e = static_cast<Ellipsoid*>(b->shape.get());
+		// the per-body solver data of this step, for the bound functor and the Ig2 functors
+		if (!e->isSphere()) e->prepareFor(b->state->ori);
+		// a sphere's box does not change with rotation: the collider's own trigger suffices
+		if (sort || !b->bound || e->isSphere()) continue;
+		Vector3r c, half;
+		tightBox(scene, *e, b->state->pos, b->state->ori, c, half);
 		const Bound& bv = *b->bound;
 		// the same expressions as the bound's corners (before its sweep): an unmoved grain
 		// passes bitwise; NaN corners (a reloaded scene) fail the test and re-run the collider
 		const bool inside = ((c - half).array() >= bv.min.array()).all() && ((c + half).array() <= bv.max.array()).all();
 		if (!inside) {
 			scene->doSort = true;
+			sort          = true;
 			++nTriggered;
-			return;
 		}
 	}
 }

@@ -1,6 +1,8 @@
 // ellipack: the Ellipsoid shape and its bound functor.
 #pragma once
 
+#include "pkg/ellipsoid/kernel/Geometry.hpp"
+
 #include <core/Aabb.hpp>
 #include <core/Dispatching.hpp>
 #include <core/GlobalEngine.hpp>
@@ -18,11 +20,47 @@ namespace yade {
  */
 class Ellipsoid : public Shape {
 public:
+	using Prepared = ellipack::kernel::PreparedEllipsoid<Real>;
 	//! throws std::invalid_argument naming the problem when s is not finite and positive
 	static void checkSemiAxes(const Vector3r& s);
-	Vector3r    getSemiAxes() const { return semiAxes; }
-	void        setSemiAxes(const Vector3r& s);
-	void        postLoad(Ellipsoid&);
+	bool        isSphere() const { return ellipack::kernel::isSphere(semiAxes); }
+
+	/*! Per-body cache of the solver data (rotation matrix, shape matrix, ...) for one
+	 * orientation. Written only by EllipsoidBoundGuard, serially, once per step before the
+	 * collider and the InteractionLoop; read (never written) by the functors, which use it
+	 * only if it was prepared for bitwise their body's orientation and these semi-axes, and
+	 * compute their own copy otherwise. So it is correct without the guard, after a change
+	 * of state from Python or by another engine, after loading (it is not saved: empty), and
+	 * for a shape shared by several bodies (it then serves one of them); and it has no
+	 * concurrent writer. */
+	Quaternionr preparedOri; // the key (NaN: empty)
+	Prepared    prepared;
+	//! write the cache for orientation ori (serial callers only)
+	void prepareFor(const Quaternionr& ori)
+	{
+		const Vector3r& p = prepared.s;
+		if (!(p[0] == semiAxes[0] && p[1] == semiAxes[1] && p[2] == semiAxes[2]))
+			prepared = ellipack::kernel::prepare(Matrix3r(ori.toRotationMatrix()), semiAxes);
+		else
+			ellipack::kernel::reorient(prepared, Matrix3r(ori.toRotationMatrix()));
+		preparedOri = ori;
+	}
+	//! the solver data at orientation ori: the cache if it holds it, else computed into local
+	const Prepared& preparedAt(const Quaternionr& ori, Prepared& local) const
+	{
+		const Vector3r& p = prepared.s;
+		if (preparedOri.w() == ori.w() && preparedOri.x() == ori.x() && preparedOri.y() == ori.y() && preparedOri.z() == ori.z()
+		    && p[0] == semiAxes[0] && p[1] == semiAxes[1] && p[2] == semiAxes[2])
+			return prepared;
+		prepareLocal(ori, local);
+		return local;
+	}
+	// cold path of preparedAt (out of line)
+	void prepareLocal(const Quaternionr& ori, Prepared& local) const;
+
+	Vector3r              getSemiAxes() const { return semiAxes; }
+	void                  setSemiAxes(const Vector3r& s);
+	void                  postLoad(Ellipsoid&);
 	::boost::python::dict pyDictCustom() const override;
 	//! Python constructor: semiAxes are required, as Ellipsoid((a,b,c)) or Ellipsoid(semiAxes=(a,b,c))
 	void pyHandleCustomCtorArgs(::boost::python::tuple& args, ::boost::python::dict& kw) override;
@@ -30,7 +68,7 @@ public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Ellipsoid,Shape,"Ellipsoidal particle (ellipack). The body frame is the principal frame: the ellipsoid is :math:`(x/a)^2+(y/b)^2+(z/c)^2\\le 1` in body coordinates, with :math:`(a,b,c)` = :yref:`semiAxes<Ellipsoid.semiAxes>`. Create bodies with ``ellipack.ellipsoid(...)`` so that mass and inertia are consistent.",
 		((Vector3r,semiAxes,Vector3r(NaN,NaN,NaN),Attr::hidden,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all finite and > 0.")),
-		/*ctor*/ createIndex();,
+		/*ctor*/ createIndex(); preparedOri.coeffs().setConstant(NaN); prepared.s.setConstant(NaN);,
 		/*py*/ .add_property("semiAxes",&Ellipsoid::getSemiAxes,&Ellipsoid::setSemiAxes,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all must be finite and > 0 (ValueError otherwise). Returned by value: assign a whole vector to change it.")
 	);
 	// clang-format on

@@ -40,21 +40,9 @@ void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&)
 
 void EllipsoidIGeomFunctor::resetCounters()
 {
-	nSolves.reset();
-	nSeparated.reset();
-	nIterations.reset();
-	nNotConverged.reset();
-	nDegenerate.reset();
+	counts.reset();
 }
 
-kernel::Ellipsoid<Real> EllipsoidIGeomFunctor::kernelEllipsoid(const Shape* shape, const State& st, const Vector3r& shift)
-{
-	return kernel::Ellipsoid<Real> { st.pos + shift, st.ori.toRotationMatrix(), static_cast<const Ellipsoid*>(shape)->semiAxes };
-}
-
-// A real interaction's geom holds the previous contact normal; a collider candidate that
-// was apart at its last solve holds the separating normal of that solve (see fill()).
-const Vector3r* EllipsoidIGeomFunctor::warmNormal(const shared_ptr<Interaction>& c) { return c->geom ? &c->geom->cast<ScGeom>().normal : nullptr; }
 
 bool EllipsoidIGeomFunctor::fill(
         const Result&                  r,
@@ -67,13 +55,13 @@ bool EllipsoidIGeomFunctor::fill(
         const shared_ptr<Interaction>& c,
         bool                           keepHint) const
 {
-	nSolves += 1;
-	nIterations += r.iterations;
-	if (r.status == kernel::ContactStatus::IterationCap) nNotConverged += 1;
-	else if (r.status == kernel::ContactStatus::Degenerate)
-		nDegenerate += 1;
-	else if (r.status == kernel::ContactStatus::Separated)
-		nSeparated += 1;
+	EllipsoidSolveCounts n;
+	n.solves       = 1;
+	n.iterations   = r.iterations;
+	n.notConverged = r.status == kernel::ContactStatus::IterationCap;
+	n.degenerate   = r.status == kernel::ContactStatus::Degenerate;
+	n.separated    = r.status == kernel::ContactStatus::Separated;
+	counts += n;
 	// invalid input (NaN state): never write it into the interaction
 	if (!std::isfinite(r.distance) || !r.normal_W.allFinite()) return false;
 	const bool fresh = !c->isReal();
@@ -100,22 +88,12 @@ bool EllipsoidIGeomFunctor::fill(
 	return true;
 }
 
-bool EllipsoidIGeomFunctor::separates(
-        const Vector3r& n, const Vector3r& d, const Quaternionr& ori1, const Vector3r& s1, const Quaternionr& ori2, const Vector3r& s2) const
-{
-	// support distances h_i(n) = |S_i R_iᵀ n| (unit n): the plane through c1 + h1 n with normal
-	// n separates the bodies if c2 lies beyond it by more than h2
-	if (d.dot(n) > s1.cwiseProduct(ori1.conjugate() * n).norm() + s2.cwiseProduct(ori2.conjugate() * n).norm()) {
-		countSeparated();
-		return true;
-	}
-	return false;
-}
-
 void EllipsoidIGeomFunctor::countSeparated() const
 {
-	nSolves += 1;
-	nSeparated += 1;
+	EllipsoidSolveCounts n;
+	n.solves    = 1;
+	n.separated = 1;
+	counts += n;
 }
 
 // Reversed argument order: swap the interaction so that body 1 is the first type, as
@@ -128,9 +106,6 @@ void EllipsoidIGeomFunctor::countSeparated() const
 		return go(cm2, cm1, state2, state1, -shift2, force, c);                                                                                \
 	}
 
-// support distance of an ellipsoid (centre c) along the outward direction m at surface point p
-static inline Real supportRadius(const Vector3r& p, const Vector3r& c, const Vector3r& m) { return std::abs((p - c).dot(m)); }
-
 // ---------------------------------------------------------------------------------------
 bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
         const shared_ptr<Shape>&       cm1,
@@ -141,18 +116,23 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	if (!c->isReal() && !force) {
-		// collider candidate: cheap rejections before any matrix is built
-		const Vector3r& s1 = static_cast<const Ellipsoid*>(cm1.get())->semiAxes;
-		const Vector3r& s2 = static_cast<const Ellipsoid*>(cm2.get())->semiAxes;
-		const Vector3r  d  = state2.pos + shift2 - state1.pos;
-		if (d.norm() > s1.maxCoeff() + s2.maxCoeff()) return false; // bounding spheres apart
-		if (c->geom && separates(c->geom->cast<ScGeom>().normal, d, state1.ori, s1, state2.ori, s2)) return false;
+	const Ellipsoid* E1        = static_cast<const Ellipsoid*>(cm1.get());
+	const Ellipsoid* E2        = static_cast<const Ellipsoid*>(cm2.get());
+	const Vector3r   c2        = state2.pos + shift2;
+	const Vector3r   d         = c2 - state1.pos;
+	const bool       candidate = !c->isReal() && !force;
+	// collider candidate: cheap rejections first (exact for two spheres)
+	if (candidate && !kernel::boundingSpheresOverlap(d, kernel::boundingRadius(E1->semiAxes), kernel::boundingRadius(E2->semiAxes))) return false;
+	if (E1->isSphere() && E2->isSphere()) { // closed form, no per-body data
+		const Result r = kernel::contactSphereSphere(state1.pos, E1->semiAxes[0], c2, E2->semiAxes[0], callOptions(force));
+		return fill(r, r.h1, r.h2, state1, state2, shift2, force, c);
 	}
-	const auto     e1 = kernelEllipsoid(cm1.get(), state1, Vector3r::Zero());
-	const auto     e2 = kernelEllipsoid(cm2.get(), state2, shift2);
-	const Result r = kernel::contactEllipsoidEllipsoid(e1, e2, callOptions(force), warmNormal(c));
-	return fill(r, supportRadius(r.p1_W, e1.c_W, r.normal_W), supportRadius(r.p2_W, e2.c_W, r.normal_W), state1, state2, shift2, force, c);
+	Ellipsoid::Prepared        l1, l2;
+	const Ellipsoid::Prepared& q1 = E1->preparedAt(state1.ori, l1);
+	const Ellipsoid::Prepared& q2 = E2->preparedAt(state2.ori, l2);
+	if (candidate && keptNormalSeparates(c, d, q1, q2)) return false;
+	const Result r = kernel::contactEllipsoidEllipsoid(state1.pos, q1, c2, q2, callOptions(force), warmNormal(c));
+	return fill(r, r.h1, r.h2, state1, state2, shift2, force, c);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Ellipsoid_Ellipsoid_ScGeom)
@@ -167,22 +147,17 @@ bool Ig2_Sphere_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const Real radius = static_cast<const Sphere*>(cm1.get())->radius;
-	if (!c->isReal() && !force) {
-		const Vector3r& s2 = static_cast<const Ellipsoid*>(cm2.get())->semiAxes;
-		const Vector3r  d  = state2.pos + shift2 - state1.pos;
-		if (d.norm() > radius + s2.maxCoeff()) return false;
-		if (c->geom) {
-			const Vector3r& n = c->geom->cast<ScGeom>().normal;
-			if (d.dot(n) > radius + s2.cwiseProduct(state2.ori.conjugate() * n).norm()) {
-				countSeparated();
-				return false;
-			}
-		}
-	}
-	const auto e = kernelEllipsoid(cm2.get(), state2, shift2);
-	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, e, callOptions(force), warmNormal(c));
-	return fill(r, radius, supportRadius(r.p2_W, e.c_W, r.normal_W), state1, state2, shift2, force, c);
+	const Real       radius    = static_cast<const Sphere*>(cm1.get())->radius;
+	const Ellipsoid* E         = static_cast<const Ellipsoid*>(cm2.get());
+	const Vector3r   c2        = state2.pos + shift2;
+	const Vector3r   d         = c2 - state1.pos;
+	const bool       candidate = !c->isReal() && !force;
+	if (candidate && !kernel::boundingSpheresOverlap(d, radius, kernel::boundingRadius(E->semiAxes))) return false;
+	Ellipsoid::Prepared        local;
+	const Ellipsoid::Prepared& q = E->preparedAt(state2.ori, local);
+	if (candidate && keptNormalSeparates(c, d, radius, q)) return false;
+	const Result r = kernel::contactSphereEllipsoid(state1.pos, radius, c2, q, callOptions(force), warmNormal(c));
+	return fill(r, radius, r.h2, state1, state2, shift2, force, c);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Sphere_Ellipsoid_ScGeom)
@@ -197,15 +172,19 @@ bool Ig2_Wall_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const Wall* wall = static_cast<const Wall*>(cm1.get());
-	const auto  e    = kernelEllipsoid(cm2.get(), state2, shift2);
-	const int   ax   = wall->axis;
-	const Real  dist = e.c_W[ax] - state1.pos[ax];
-	Vector3r    n    = Vector3r::Zero();
-	n[ax]            = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
-	const Result r   = kernel::contactPlaneEllipsoid(state1.pos, n, e);
-	const Real   h   = supportRadius(r.p2_W, e.c_W, n);
-	return fill(r, h, h, state1, state2, shift2, force, c, /*keepHint: closed form, nothing to warm-start*/ false);
+	const Wall*                wall = static_cast<const Wall*>(cm1.get());
+	const Ellipsoid*           E    = static_cast<const Ellipsoid*>(cm2.get());
+	const Vector3r             c2   = state2.pos + shift2;
+	Ellipsoid::Prepared        local;
+	const Ellipsoid::Prepared& q    = E->preparedAt(state2.ori, local);
+	const int                  ax   = wall->axis;
+	const Real                 dist = c2[ax] - state1.pos[ax];
+	Vector3r                   n    = Vector3r::Zero();
+	n[ax]                           = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
+	// a candidate apart: no result to build (the same test as fill's on the closed form)
+	if (!c->isReal() && !force && kernel::distanceLowerBound(n, Vector3r(c2 - state1.pos), Real(0), kernel::supportDistance(q.M_W, n)) > 0) return false;
+	const Result r = kernel::contactPlaneEllipsoid(state1.pos, n, c2, q);
+	return fill(r, r.h2, r.h2, state1, state2, shift2, force, c, /*keepHint: closed form, nothing to warm-start*/ false);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Wall_Ellipsoid_ScGeom)
@@ -220,12 +199,17 @@ bool Ig2_Box_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const Box* box = static_cast<const Box*>(cm1.get());
-	const auto e   = kernelEllipsoid(cm2.get(), state2, shift2);
-	if (!c->isReal() && !force && (e.c_W - state1.pos).norm() > box->extents.norm() + e.s.maxCoeff()) return false;
-	const Result r = kernel::contactBoxEllipsoid(state1.pos, state1.ori.toRotationMatrix(), box->extents, e, callOptions(force), warmNormal(c));
-	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
-	return fill(r, h, h, state1, state2, shift2, force, c);
+	const Box*       box = static_cast<const Box*>(cm1.get());
+	const Ellipsoid* E   = static_cast<const Ellipsoid*>(cm2.get());
+	const Vector3r   c2  = state2.pos + shift2;
+	if (!c->isReal() && !force
+	    && !kernel::boundingSpheresOverlap(Vector3r(c2 - state1.pos), kernel::boxBoundingRadius(box->extents), kernel::boundingRadius(E->semiAxes)))
+		return false;
+	Ellipsoid::Prepared        local;
+	const Ellipsoid::Prepared& q = E->preparedAt(state2.ori, local);
+	const Result               r = kernel::contactBoxEllipsoid(state1.pos, state1.ori.toRotationMatrix(), box->extents, kernel::Ellipsoid<Real> { c2, q.R_WB, q.s },
+                                                 callOptions(force), warmNormal(c));
+	return fill(r, r.h2, r.h2, state1, state2, shift2, force, c);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Box_Ellipsoid_ScGeom)
@@ -240,22 +224,24 @@ bool Ig2_Facet_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const Facet*    facet = static_cast<const Facet*>(cm1.get());
-	const auto      e     = kernelEllipsoid(cm2.get(), state2, shift2);
-	const Matrix3r  R     = state1.ori.toRotationMatrix();
-	const Vector3r  v0    = state1.pos + R * facet->vertices[0];
-	const Vector3r  v1    = state1.pos + R * facet->vertices[1];
-	const Vector3r  v2    = state1.pos + R * facet->vertices[2];
+	const Facet*     facet = static_cast<const Facet*>(cm1.get());
+	const Ellipsoid* E     = static_cast<const Ellipsoid*>(cm2.get());
+	const Vector3r   c2    = state2.pos + shift2;
+	const Matrix3r   R     = state1.ori.toRotationMatrix();
+	const Vector3r   v0    = state1.pos + R * facet->vertices[0];
+	const Vector3r   v1    = state1.pos + R * facet->vertices[1];
+	const Vector3r   v2    = state1.pos + R * facet->vertices[2];
 	if (!c->isReal() && !force) {
-		// facet's circumscribing sphere about its centroid vs the ellipsoid's bounding sphere
-		const Vector3r g = (v0 + v1 + v2) / 3.;
-		const Real     rf = std::sqrt(std::max({ (v0 - g).squaredNorm(), (v1 - g).squaredNorm(), (v2 - g).squaredNorm() }));
-		if ((e.c_W - g).norm() > rf + e.s.maxCoeff()) return false;
+		Vector3r g;
+		Real     rf;
+		kernel::triangleBoundingSphere(v0, v1, v2, g, rf);
+		if (!kernel::boundingSpheresOverlap(Vector3r(c2 - g), rf, kernel::boundingRadius(E->semiAxes))) return false;
 	}
-	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, e, callOptions(force), warmNormal(c));
-	const Real   h = supportRadius(r.p2_W, e.c_W, r.normal_W);
+	Ellipsoid::Prepared        local;
+	const Ellipsoid::Prepared& q = E->preparedAt(state2.ori, local);
+	const Result r = kernel::contactTriangleEllipsoid(v0, v1, v2, kernel::Ellipsoid<Real> { c2, q.R_WB, q.s }, callOptions(force), warmNormal(c));
 	// the facet's "radius" is twice the grain's, as Ig2_Facet_Sphere_ScGeom gives it 2r
-	return fill(r, 2 * h, h, state1, state2, shift2, force, c);
+	return fill(r, 2 * r.h2, r.h2, state1, state2, shift2, force, c);
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Facet_Ellipsoid_ScGeom)

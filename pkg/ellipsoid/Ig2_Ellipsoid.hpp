@@ -15,6 +15,22 @@
 
 namespace yade {
 
+//! Outcome counts of the contact solves of one functor (one OpenMPAccumulator: one thread
+//! lookup per solve). Real: exact counts up to 2^53.
+struct EllipsoidSolveCounts {
+	Real                  solves = 0, iterations = 0, notConverged = 0, degenerate = 0, separated = 0;
+	EllipsoidSolveCounts& operator+=(const EllipsoidSolveCounts& o)
+	{
+		solves += o.solves;
+		iterations += o.iterations;
+		notConverged += o.notConverged;
+		degenerate += o.degenerate;
+		separated += o.separated;
+		return *this;
+	}
+};
+template <> inline EllipsoidSolveCounts ZeroInitializer<EllipsoidSolveCounts>() { return EllipsoidSolveCounts(); }
+
 /*! Options, counters and the shared ScGeom filling of ellipack's Ig2 functors.
  *
  * Conventions of the ScGeom produced (all functors):
@@ -37,29 +53,39 @@ public:
 	Options opt;       // derived from accuracy/tolerance/maxIterations in postLoad (read-only in go())
 	Options optForced; // the same without the early exit on separation (force=True requests)
 
-	// Real accumulators (YADE provides their zero): exact counts up to 2^53
-	mutable OpenMPAccumulator<Real> nSolves, nIterations, nNotConverged, nDegenerate, nSeparated;
+	mutable OpenMPAccumulator<EllipsoidSolveCounts> counts;
 
 	void postLoad(EllipsoidIGeomFunctor&);
 	//! options of a preset ('fast', 'balanced', 'exact'), overridden by tolerance/maxIterations when > 0;
 	//! throws std::invalid_argument naming the bad value
 	static Options makeOptions(const string& accuracy, Real tolerance, int maxIterations, const string& who);
 	void resetCounters();
-	long getSolves() const { return (long)nSolves.get(); }
-	long getIterations() const { return (long)nIterations.get(); }
-	long getNotConverged() const { return (long)nNotConverged.get(); }
-	long getDegenerate() const { return (long)nDegenerate.get(); }
-	long getSeparated() const { return (long)nSeparated.get(); }
+	long getSolves() const { return (long)counts.get().solves; }
+	long getIterations() const { return (long)counts.get().iterations; }
+	long getNotConverged() const { return (long)counts.get().notConverged; }
+	long getDegenerate() const { return (long)counts.get().degenerate; }
+	long getSeparated() const { return (long)counts.get().separated; }
 
 protected:
-	static ellipack::kernel::Ellipsoid<Real> kernelEllipsoid(const Shape* shape, const State& st, const Vector3r& shift);
 	// Common tail of every go(): count, decide whether an interaction exists, fill the ScGeom.
 	// keepHint: a candidate found apart keeps the separating normal for its next solve.
 	bool fill(const Result& r, Real radius1, Real radius2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
 	          const shared_ptr<Interaction>& c, bool keepHint = true) const;
-	// Does the separating normal n kept by a candidate still separate it (d = c2 - c1)? Two
-	// quaternion rotations and norms, no matrix: counted as a solve ending Separated.
-	bool separates(const Vector3r& n, const Vector3r& d, const Quaternionr& ori1, const Vector3r& s1, const Quaternionr& ori2, const Vector3r& s2) const;
+	// Does the separating normal kept by a candidate (if any) still separate it, g(n) > 0 of
+	// the kernel (d = c2 - c1, h1, h2 the support distances along n)? Counted as a solve
+	// ending Separated.
+	bool keptNormalSeparates(const shared_ptr<Interaction>& c, const Vector3r& d, Real h1, const Ellipsoid::Prepared& q2) const
+	{
+		if (!c->geom) return false;
+		const Vector3r& n = static_cast<const ScGeom*>(c->geom.get())->normal;
+		if (!(ellipack::kernel::distanceLowerBound(n, d, h1, ellipack::kernel::supportDistance(q2.M_W, n)) > 0)) return false;
+		countSeparated();
+		return true;
+	}
+	bool keptNormalSeparates(const shared_ptr<Interaction>& c, const Vector3r& d, const Ellipsoid::Prepared& q1, const Ellipsoid::Prepared& q2) const
+	{
+		return c->geom && keptNormalSeparates(c, d, ellipack::kernel::supportDistance(q1.M_W, static_cast<const ScGeom*>(c->geom.get())->normal), q2);
+	}
 	// count a solve proven apart without the kernel
 	void countSeparated() const;
 	// solver options of one call: an interaction requested with force=True gets the converged
@@ -67,7 +93,9 @@ protected:
 	const Options& callOptions(bool force) const { return force ? optForced : opt; }
 	// previous normal (from body 1 to body 2) of a real interaction, or the separating normal
 	// kept by a candidate found apart, for the warm start
-	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c);
+	// (a real interaction's geom holds the previous contact normal; a collider candidate that
+	// was apart at its last solve holds the separating normal of that solve, see fill())
+	static const Vector3r* warmNormal(const shared_ptr<Interaction>& c) { return c->geom ? &static_cast<const ScGeom*>(c->geom.get())->normal : nullptr; }
 
 public:
 	// clang-format off
