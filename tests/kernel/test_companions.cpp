@@ -78,12 +78,17 @@ double oracleSegment(const Vec3d& a, const Vec3d& b, const Ell& e)
 	return double(std::min({ D(0), D(1), std::min(f1, f2) }));
 }
 
-// Distance between a separated convex polygon face (plane + inside test) and an ellipsoid, or +inf.
+// Signed distance between a convex polygon face (plane + inside test) and an ellipsoid, or +inf
+// if the ellipsoid's point nearest the plane does not project into the face. Independent of the
+// kernel: body-frame support point x_B = −S²m/|Sm|, m = Rᵀn, support distance |Sm|.
 template <class Inside> double faceDistance(const Vec3d& p0, const Vec3d& nf, const Ell& e, Inside in)
 {
-	const Vec3d n = (nf.dot(e.c_W - p0) > 0) ? nf : Vec3d(-nf);
-	const auto  r = contactPlaneEllipsoid(p0, n, e);
-	return in(r.p2_W - r.distance * n) ? r.distance : std::numeric_limits<double>::infinity();
+	const Vec3d  n    = (nf.dot(e.c_W - p0) > 0) ? nf : Vec3d(-nf);
+	const Vec3d  sm   = e.s.cwiseProduct(e.R_WB.transpose() * n);
+	const double h    = sm.norm();
+	const Vec3d  x    = e.c_W - e.R_WB * (e.s.cwiseProduct(sm) / h);
+	const double dist = n.dot(e.c_W - p0) - h;
+	return in(Vec3d(x - dist * n)) ? dist : std::numeric_limits<double>::infinity();
 }
 
 } // namespace
@@ -112,33 +117,39 @@ TEST(Plane, ClosedForm)
 	EXPECT_NEAR(r.point_W[2], -0.5e-3, 1e-16);
 }
 
-TEST(SphereCompanion, EqualsGeneralSolverAndClosedForm)
+TEST(SphereCompanion, MatchesOracleAndClosedForm)
 {
 	Rng rng(22);
+	// equal axes on both: closed form
 	for (int k = 0; k < 300; ++k) {
-		Ell          e { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1, 20) };
-		const double rad = logUniform(rng, 0.05, 2);
-		const Vec3d  c   = randomUnit(rng) * uniform(rng, 0.5, 3);
+		const double r1 = logUniform(rng, 0.05, 2), r2 = logUniform(rng, 0.05, 2);
+		const Vec3d  c1(uniform(rng, -1, 1), 0.2, 0.3);
+		const Vec3d  u  = randomUnit(rng);
+		const double dd = (r1 + r2) * uniform(rng, 0.7, 1.3);
+		const Ell    sp { Vec3d(c1 + dd * u), randomRotation(rng), Vec3d::Constant(r2) };
 		for (Accuracy a : { Accuracy::Fast, Accuracy::Balanced, Accuracy::Exact }) {
-			const auto r = contactSphereEllipsoid(c, rad, e, opts(a));
-			const Ell  s { c, Mat3d::Identity(), Vec3d::Constant(rad) };
-			const auto q = contactEllipsoidEllipsoid(s, e, opts(a));
-			EXPECT_EQ(r.distance, q.distance);
-			EXPECT_EQ(r.normal_W, q.normal_W);
-			EXPECT_EQ(r.iterations, q.iterations);
+			const auto r = contactSphereEllipsoid(c1, r1, sp, opts(a));
+			EXPECT_NEAR(r.distance, dd - r1 - r2, 1e-14 * (1 + dd));
+			EXPECT_LT(angleBetween(r.normal_W, u), 1e-14);
+			EXPECT_NEAR((r.p1_W - c1).norm(), r1, 1e-14);
+			EXPECT_EQ(r.iterations, 0);
 		}
-		// equal axes on both: closed form
-		const Ell  sp { Vec3d(1, 1, 1), randomRotation(rng), Vec3d::Constant(0.3) };
-		const auto r = contactSphereEllipsoid(Vec3d(1.2, 1.5, 1.1), 0.2, sp, opts(Accuracy::Balanced));
-		EXPECT_NEAR(r.distance, (Vec3d(0.2, 0.5, 0.1)).norm() - 0.5, 1e-13);
 	}
-	// against the oracle
-	for (int k = 0; k < 30; ++k) {
-		Ell        e { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1, 20) };
-		Ell        sh { Vec3d::Zero(), Mat3d::Identity(), Vec3d::Constant(logUniform(rng, 0.05, 1)) };
-		Ell        s  = placeAt(e, sh, randomUnit(rng), uniform(rng, -0.2, 0.1) * lref(e, sh));
-		const auto r  = contactSphereEllipsoid(s.c_W, s.s[0], e, opts(Accuracy::Exact));
-		EXPECT_NEAR(r.distance, oracleContact(s, e).dist, 1e-12) << dump(s, e);
+	// general ellipsoids, every preset against the oracle (depth relative to the smaller size)
+	for (int k = 0; k < 40; ++k) {
+		Ell          e { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1, 20) };
+		Ell          sh { Vec3d::Zero(), Mat3d::Identity(), Vec3d::Constant(logUniform(rng, 0.05, 1)) };
+		Ell          s = placeAt(e, sh, randomUnit(rng), uniform(rng, -0.2, 0.1) * lref(e, sh));
+		const Truth  t = oracleContact(s, e);
+		const double L = lref(e, sh);
+		const auto   x = contactSphereEllipsoid(s.c_W, s.s[0], e, opts(Accuracy::Exact));
+		EXPECT_NEAR(x.distance, t.dist, 1e-12) << dump(s, e);
+		EXPECT_LT(angleBetween(x.normal_W, t.n), 1e-7) << dump(s, e);
+		const auto b = contactSphereEllipsoid(s.c_W, s.s[0], e, opts(Accuracy::Balanced));
+		EXPECT_NEAR(b.distance / L, t.dist / L, 1e-9) << dump(s, e);
+		const auto f = contactSphereEllipsoid(s.c_W, s.s[0], e, opts(Accuracy::Fast));
+		EXPECT_LE(f.distance, t.dist + 1e-14) << "lower bound " << dump(s, e);
+		EXPECT_NEAR(f.distance / L, t.dist / L, 1e-5) << dump(s, e);
 	}
 }
 
@@ -195,9 +206,8 @@ TEST(Triangle, GeneralEllipsoidFaceEdgeVertexVsOracle)
 	const auto r2 = contactTriangleEllipsoid(a, b, c, m, opts(Accuracy::Exact));
 	EXPECT_NEAR(r1.distance, r2.distance, 1e-14);
 	EXPECT_NEAR(r1.normal_W[2], -r2.normal_W[2], 1e-14);
-	// face contact equals the plane
-	const auto rp = contactPlaneEllipsoid(a, nf, e);
-	EXPECT_NEAR(r1.distance, rp.distance, 1e-15);
+	// face contact (overlapping, foot point inside the triangle): the face distance
+	EXPECT_NEAR(r1.distance, faceDistance(a, nf, e, inTri), 1e-15);
 	EXPECT_LT(r1.distance, 0);
 }
 
