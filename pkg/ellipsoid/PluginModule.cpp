@@ -23,6 +23,10 @@
 
 namespace yade {
 
+#ifdef ELLIPACK_HAVE_GL
+void registerGlPython(); // Gl1_Ellipsoid.cpp
+#endif
+
 // Weak fallbacks for two symbols that 2025.2.0's headers reference from inline code but
 // the 2023.02a binaries lack (doc/design.md §1). They are reachable only through Python
 // wrappers of Cell and Clump that this module never registers (YADE registers its own),
@@ -196,5 +200,11 @@ BOOST_PYTHON_MODULE(_ellipack)
 			names.append(std::string(x.name));
 		py::scope().attr("ACCURACIES") = py::tuple(names); // the table the functors parse `accuracy` with
 	}
+#ifdef ELLIPACK_HAVE_GL
+	yade::registerGlPython();
+	py::scope().attr("HAVE_GL") = true; // Gl1_Ellipsoid is built (YADE's OpenGL view)
+#else
+	py::scope().attr("HAVE_GL") = false;
+#endif
 	py::scope().attr("registeredClasses") = yade::registerNewClasses();
 }

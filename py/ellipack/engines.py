@@ -8,9 +8,9 @@ that bodies are not spherical, and YADE's aspherical rotation integration.
 import functools
 import math
 
-from yade import wrapper as _w
-
+from .scene import wrapper as _w, check_accuracy, grain_semi_axes
 from . import _ellipack
+from .geometry import equivalent_diameter
 
 #: contact laws an engine list can be built with: (Ip2 class, Law2 class, law options for ellipsoids)
 LAWS = {
@@ -18,9 +18,9 @@ LAWS = {
     'frict': ('Ip2_FrictMat_FrictMat_FrictPhys', 'Law2_ScGeom_FrictPhys_CundallStrack', {'sphericalBodies': False}),
     # visco-elastic: YADE's law computes torques from the contact point for any shape
     'viscoelastic': ('Ip2_ViscElMat_ViscElMat_ViscElPhys', 'Law2_ScGeom_ViscElPhys_Basic', {}),
-    # Hertz-Mindlin: torques from the contact point (non-periodic scenes only); its
-    # Hertz radius is radius1*radius2/(radius1+radius2), for ellipsoids the support
-    # distances, not curvature radii (see doc/contacts.md)
+    # Hertz-Mindlin: torques from the contact point (non-periodic scenes only); its Hertz
+    # radius radius1*radius2/(radius1+radius2) is, for ellipsoids, that of Hertz's elliptical
+    # contact from both surfaces' curvatures (Ig2 hertzRadii=True; doc/contacts.md)
     'hertz': ('Ip2_FrictMat_FrictMat_MindlinPhys', 'Law2_ScGeom_MindlinPhys_Mindlin', {}),
 }
 
@@ -53,21 +53,23 @@ def _min_equivalent_radius(O):
             continue
         name = b.shape.__class__.__name__
         if name == 'Ellipsoid':
-            s = b.shape.semiAxes
-            req = min(req, (s[0] * s[1] * s[2]) ** (1. / 3))
+            req = min(req, 0.5 * float(equivalent_diameter(grain_semi_axes(b))))
         elif name == 'Sphere':
             req = min(req, b.shape.radius)
     return req
 
 
 def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
-            verletDist=None, extra=(), label=True, tightBounds=True):
+            verletDist=None, extra=(), label=True, tightBounds=True, spheres='yade'):
     """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
 
     :param shapes: shape class names present (default: those of ``O.bodies``)
     :param law: ``'frict'`` (FrictPhys + CundallStrack), ``'viscoelastic'`` or ``'hertz'``
+        (YADE's Hertz–Mindlin with the radius of Hertz's elliptical contact, from the
+        curvature of both surfaces; not in periodic scenes); doc/contacts.md says which to choose
     :param accuracy: contact-solver preset of the ellipsoid functors (``'fast'``,
-        ``'balanced'``, ``'exact'``; cost and error in doc/kernel.md)
+        ``'balanced'``, ``'exact'``: ``ellipack.scene.accuracies()``; cost and error in
+        doc/kernel.md)
     :param verletDist: collider sweep distance [m]; default 0.25 × the smallest
         equivalent radius (abc)^(1/3) of the grains
     :param extra: engines inserted before NewtonIntegrator (e.g. a VibrationEngine)
@@ -75,6 +77,15 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         = False``) guarded by an ``EllipsoidBoundGuard`` that re-runs the collider when a
         rotating grain leaves its box (default); False: bounding-sphere boxes whenever the
         bound is swept (about 3 × more collider candidates, no guard). Both miss no contact.
+    :param spheres: how YADE spheres are treated: ``'yade'`` (YADE's defaults: spherical
+        rotation integration with the angular acceleration damped by ``cundallDamp2nd``,
+        the sphere functors' ratcheting correction, the law's torque from the radius) or
+        ``'matched'`` (integrated, damped and loaded as ellipack's ellipsoids: the scene's
+        dynamic spheres are flagged ``aspherical`` — NewtonIntegrator's aspherical
+        rotation, torque damped by ``cundallDamp1st`` —, ``avoidGranularRatcheting`` /
+        ``noRatch`` off in the sphere functors and the law's torque from the contact point,
+        ``sphericalBodies=False``), so that a sphere run differs from an ellipsoid run
+        only in shape (doc/validation.md §1)
     :return: [ForceResetter, InsertionSortCollider, InteractionLoop, *extra, NewtonIntegrator],
         with an ``EllipsoidBoundGuard`` before the collider when ellipsoids are present and
         ``tightBounds``; the collider, loop and integrator are labelled ``collider``,
@@ -83,8 +94,9 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     O = O or _w.Omega()
     if law not in LAWS:
         raise ValueError('law must be one of %s, got %r' % (sorted(LAWS), law))
-    if accuracy not in ('fast', 'balanced', 'exact'):
-        raise ValueError("accuracy must be 'fast', 'balanced' or 'exact', got %r" % (accuracy,))
+    check_accuracy(accuracy)
+    if spheres not in ('yade', 'matched'):
+        raise ValueError("spheres must be 'yade' or 'matched', got %r" % (spheres,))
     shapes = set(sceneShapes(O) if shapes is None else shapes)
     unknown = shapes - set(_BOUND)
     if unknown:
@@ -99,12 +111,25 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
             f = getattr(_w, name)()
             if hasattr(f, 'accuracy'):
                 f.accuracy = accuracy
+            if law == 'hertz' and hasattr(f, 'hertzRadii'):
+                f.hertzRadii = True
             geoms.append(f)
+    if law == 'hertz' and 'Ellipsoid' in shapes and O.periodic:
+        raise ValueError("law='hertz' with ellipsoids needs a non-periodic scene: in periodic cells "
+                         "Law2_ScGeom_MindlinPhys_Mindlin takes torque arms from the radii, not the contact point")
     ip2, law2, opts = LAWS[law]
     lawFunctor = getattr(_w, law2)()
-    if 'Ellipsoid' in shapes:
+    if 'Ellipsoid' in shapes or spheres == 'matched':
         for k, v in opts.items():
             setattr(lawFunctor, k, v)
+    if spheres == 'matched' and 'Sphere' in shapes:
+        for f in geoms:
+            for attr in ('avoidGranularRatcheting', 'noRatch'):
+                if hasattr(f, attr):
+                    setattr(f, attr, False)
+        for b in O.bodies:
+            if b is not None and b.dynamic and b.shape.__class__.__name__ == 'Sphere':
+                b.aspherical = True
     if verletDist is None:
         req = _min_equivalent_radius(O)
         verletDist = 0.25 * req if math.isfinite(req) else -0.5
