@@ -1,6 +1,7 @@
 """How the package loads: a YADE-free core, YADE loaded lazily in plain Python and at
 once in YADE scripts. Each case runs in a fresh interpreter (a subprocess)."""
 import os
+import re
 import subprocess
 import sys
 import textwrap
@@ -173,3 +174,23 @@ def test_accuracy_names_come_from_the_extension(O, monkeypatch):
         deposit(mix, Box((0, 0, 0), (1e-2, 1e-2, 1e-2)), 5e-3, 5e-3, progress=None)
     with pytest.raises(ValueError, match="got 'fast'"):
         ellipack.engines(O, shapes={'Ellipsoid'}, accuracy='fast')
+
+
+def test_exported_accuracies_are_what_the_functors_accept(O):
+    """_ellipack.ACCURACIES is exported from the table the C++ functors parse `accuracy`
+    with: every exported name is accepted by every ellipsoid functor, and a bad name is
+    refused with a message naming exactly the exported ones."""
+    import ellipack
+    from yade import wrapper
+    names = ellipack._ellipack.ACCURACIES
+    assert isinstance(names, tuple) and len(names) == len(set(names)) >= 1
+    assert 'balanced' in names          # the functors' default
+    functors = [getattr(wrapper, n)() for n in ellipack.CLASSES if n.startswith('Ig2_')]
+    assert functors and all(f.accuracy == 'balanced' for f in functors)
+    for f in functors:
+        for n in names:
+            f.accuracy = n
+            assert f.accuracy == n
+    listed = ', '.join("'%s'" % n for n in names)
+    with pytest.raises(Exception, match='accuracy must be one of %s, got' % re.escape(listed)):
+        functors[0].accuracy = 'precise'

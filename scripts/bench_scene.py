@@ -1,0 +1,560 @@
+"""Scene-level cost of ellipack's ellipsoids against YADE's spheres (doc/performance.md).
+
+A pouring scene is run for every variant side by side: N grains of equal volume
+(equivalent diameter d = 2 mm) placed at random without overlap and with random
+orientations in a column above a box of 10 d x 10 d (five ``utils.wall`` planes, as
+``deposit`` builds a Box), fall and settle. Every variant has the same material
+(E, rho, friction: deposit's defaults), the same damping and the same ``O.dt``
+(0.3 x the critical time step of the most demanding variant, the 4:1 prolate);
+one thread.
+
+Variants (``--variants``, default all):
+
+* ``spheres``: YADE spheres with YADE's own engine list (Bo1_Sphere_Aabb,
+  Ig2_Sphere_Sphere_ScGeom, CundallStrack, collider verletDist = 0.5 r);
+* ``spheres-asph``: the same spheres flagged ``aspherical`` with
+  ``sphericalBodies=False`` and ``exactAsphericalRot=True``: what YADE itself costs
+  for any aspherical body (the floor);
+* ``e1:1:1``, ``p2:1``, ``o1:2``, ``p4:1`` with a preset suffix (``-fast``,
+  ``-balanced``, ``-exact``): ellipack ellipsoids (sphere-shaped, prolate 2:1,
+  oblate 1:2, prolate 4:1) with ``ellipack.engines(accuracy=...)``.
+
+Protocol (short enough for a shared 2-core machine): each shape is poured once for
+``--prepare-steps`` steps (Balanced; the spheres with YADE's engines) and the state is
+saved; every variant then loads its shape's state (the presets of one shape and both
+sphere rows share it: ``configure`` sets the preset or the aspherical flags), runs
+``--warmup`` untimed steps and times ``--steps`` steps. ``--repeats`` rounds in fresh
+processes, interleaved (round-robin over ``--builds`` and variants), give the median
+per step and the ratio to YADE spheres of the same round (median over rounds). The
+same window is then counted under ``valgrind --tool=callgrind``: ``--cg-steps`` steps
+after the warm-up (``Scene::moveToNextTimeStep`` inclusive, counts zeroed after the
+warm-up), per engine and per function. ``--builds name=PYTHONPATH,...`` compares
+several builds of ellipack (before/after) on the same saved states. Preset errors:
+the p2:1 state is re-solved contact by contact with every preset from each
+interaction's previous normal and compared with Exact (depth / Lref, normal angle).
+``--rest-seeds`` runs the whole pour until deposit's rest criterion holds (steps to
+rest, phi, Z over seeds).
+
+    /usr/bin/python3 scripts/bench_scene.py --out bench.json      # doc/performance.md
+    /usr/bin/python3 scripts/bench_scene.py --grains 300 --prepare-steps 5000 --steps 200 --variants spheres,p2:1-balanced
+"""
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+os.environ.setdefault('OMP_NUM_THREADS', '1')
+
+D_EQ = 2e-3               # equivalent diameter [m]
+BOX_WIDTH = 10 * D_EQ     # box cross-section [m]
+PHI_COLUMN = 0.2          # packing fraction of the initial column
+SHAPES = {'spheres': None, 'spheres-asph': None, 'e1:1:1': 1.0, 'p2:1': 2.0, 'o1:2': 0.5, 'p4:1': 4.0}
+PRESETS = ('fast', 'balanced', 'exact')
+ALL_VARIANTS = ['spheres', 'spheres-asph'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+#: deposit's final-rest criterion (ellipack.deposit.Stability defaults)
+REST = dict(unbalancedForce=0.05, kineticEnergy=1e-4, maxVelocity=5e-3)
+
+
+def split_variant(v):
+    """('p2:1', 'balanced') for 'p2:1-balanced', ('spheres', None) for the sphere rows."""
+    if v in ('spheres', 'spheres-asph'):
+        return v, None
+    shape, _, preset = v.rpartition('-')
+    if shape not in SHAPES or preset not in PRESETS:
+        raise ValueError('unknown variant %r (known: %s)' % (v, ', '.join(ALL_VARIANTS)))
+    return shape, preset
+
+
+def semi_axes(ratio):
+    """Spheroid of equivalent diameter D_EQ: (r s, s, s), s = d/2 / r^(1/3)."""
+    s = D_EQ / 2 / ratio ** (1. / 3)
+    return (ratio * s, s, s)
+
+
+def material():
+    from yade.wrapper import FrictMat
+    return FrictMat(young=2e6, poisson=0.3, density=2650., frictionAngle=math.atan(0.5), label='grain')
+
+
+def place(n, ratio, seed):
+    """Centres and orientation quaternions (w, x, y, z) of n non-overlapping grains in the
+    column above the box (exact overlap test, ellipack.overlap)."""
+    import numpy as np
+    import ellipack
+    from yade.minieigenHP import Quaternion, Vector3
+    rng = np.random.default_rng(seed)
+    s = semi_axes(ratio if ratio is not None else 1.0)
+    rb = max(s)
+    vol = 4. / 3 * math.pi * (D_EQ / 2) ** 3
+    height = n * vol / (BOX_WIDTH ** 2 * PHI_COLUMN)
+    cs, qs = np.zeros((0, 3)), []
+    while len(qs) < n:
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        R = np.array(Quaternion(*q).toRotationMatrix())
+        half = np.sqrt(((R * np.array(s)) ** 2).sum(axis=1))          # tight box of the grain
+        lo = half + 1e-5
+        hi = np.array([BOX_WIDTH, BOX_WIDTH, height]) - half - 1e-5
+        c = lo + rng.random(3) * (hi - lo)
+        near = np.nonzero(np.linalg.norm(cs - c, axis=1) < 2 * rb)[0] if len(cs) else []
+        if any(ellipack.overlap(Vector3(*c), Quaternion(*q), Vector3(*s), Vector3(*cs[j]), Quaternion(*qs[j]), Vector3(*s))
+               for j in near):
+            continue
+        cs = np.vstack([cs, c])
+        qs.append(q)
+    return cs, qs
+
+
+def build(variant, n, seed, dt):
+    """Scene of one variant; returns the ids of the grains."""
+    import ellipack
+    from yade import O, utils
+    from yade.minieigenHP import Quaternion
+    from yade.wrapper import (ForceResetter, InsertionSortCollider, InteractionLoop, NewtonIntegrator, Bo1_Sphere_Aabb,
+                              Bo1_Wall_Aabb, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
+                              Ip2_FrictMat_FrictMat_FrictPhys, Law2_ScGeom_FrictPhys_CundallStrack)
+    shape, preset = split_variant(variant)
+    O.reset()
+    mat = material()
+    O.materials.append(mat)
+    for ax in (0, 1):
+        O.bodies.append(utils.wall(0, axis=ax, sense=1, material=mat))
+        O.bodies.append(utils.wall(BOX_WIDTH, axis=ax, sense=-1, material=mat))
+    O.bodies.append(utils.wall(0, axis=2, sense=1, material=mat))
+    cs, qs = place(n, SHAPES[shape], seed)
+    if preset is None:
+        ids = [O.bodies.append(utils.sphere(tuple(c), D_EQ / 2, material=mat)) for c in cs]
+        asph = shape == 'spheres-asph'
+        for i in ids:
+            O.bodies[i].aspherical = asph
+        O.engines = [ForceResetter(),
+                     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], label='collider'),
+                     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                                     [Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=not asph)], label='interactionLoop'),
+                     NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.3, exactAsphericalRot=asph, label='newton')]
+    else:
+        s = semi_axes(SHAPES[shape])
+        ids = [O.bodies.append(ellipack.ellipsoid(tuple(c), s, orientation=Quaternion(*q), material=mat)) for c, q in zip(cs, qs)]
+        O.engines = ellipack.engines(damping=0.3, accuracy=preset)
+    O.dt = dt
+    return ids
+
+
+def common_dt():
+    """0.3 x the critical time step of the most demanding variant (the 4:1 prolate)."""
+    import ellipack
+    from yade import O
+    O.reset()
+    O.materials.append(material())
+    for r in (1.0, 2.0, 0.5, 4.0):
+        O.bodies.append(ellipack.ellipsoid((0, 0, 10 * len(O.bodies) * D_EQ), semi_axes(r)))
+    dt = 0.3 * ellipack.criticalTimeStep()
+    O.reset()
+    return dt
+
+
+def ig2_functors(O):
+    loop = next(e for e in O.engines if e.__class__.__name__ == 'InteractionLoop')
+    return [f for f in loop.geomDispatcher.functors if hasattr(f, 'nSolves')]
+
+
+def rest_state(O, ids, scale):
+    """(unbalanced force, kinetic energy / (weight x d), translational kinetic energy / (weight x d),
+    largest grain speed [m/s], largest spin [rad/s])."""
+    from yade import utils
+    st = [O.bodies[i].state for i in ids]
+    ket = sum(0.5 * x.mass * x.vel.squaredNorm() for x in st)
+    return (utils.unbalancedForce(), utils.kineticEnergy() / scale, ket / scale, max(x.vel.norm() for x in st),
+            max(x.angVel.norm() for x in st))
+
+
+def at_rest(r, translational=False):
+    """deposit's final-rest criterion (ellipack.deposit.Stability defaults) on a rest_state:
+    unbalanced force, kinetic energy, every grain slower than maxVelocity. With
+    ``translational`` the kinetic energy of translation only: YADE spheres (no rolling or
+    twisting resistance) can spin in place for ever with a settled packing around them."""
+    return r[0] <= REST['unbalancedForce'] and r[2 if translational else 1] <= REST['kineticEnergy'] and r[3] <= REST['maxVelocity']
+
+
+def first_rest(series, translational=False):
+    """First check from which on the rest criterion holds to the end of the series (None: never)."""
+    rest = None
+    for row in reversed(series):
+        if not at_rest(row[1:], translational):
+            break
+        rest = row[0]
+    return rest
+
+
+def packing(O):
+    """phi in deposit's default window and Z (non-rattler backbone, walls counting)."""
+    from ellipack import analysis
+    snap = analysis.snapshot_from_scene(O, container={'kind': 'box', 'lo': [0, 0, 0], 'hi': [BOX_WIDTH, BOX_WIDTH, 1.0]})
+    try:
+        phi = analysis.packing_fraction(snap)
+    except ValueError:
+        phi = float('nan')
+    z = analysis.coordination(snap)
+    return phi, float(z['Z']), float(z['Z_all'])
+
+
+def run_one(a):
+    """One timed run of one variant (fresh process); prints its JSON as the last line."""
+    import ellipack  # noqa: F401
+    from yade import O
+    ids = build(a.one, a.grains, a.seed, a.dt)
+    scale = sum(O.bodies[i].state.mass for i in ids) * 9.81 * D_EQ
+    for f in ig2_functors(O):
+        f.resetCounters()
+    coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+    checkpoints = sorted({int(round(w * a.steps)) for w in a.windows})
+    seconds, done, saved = 0., 0, {}
+    candidates, real, series = [], [], []
+    steps = a.until_rest or a.steps
+    while done < steps:
+        stop = min([steps] + [c for c in checkpoints if c > done] + [(done // a.check + 1) * a.check])
+        t = time.perf_counter()
+        O.run(stop - done, True)
+        seconds += time.perf_counter() - t
+        done = stop
+        if done % a.check == 0:
+            candidates.append(len(O.interactions))
+            real.append(O.interactions.countReal())
+            series.append((done,) + rest_state(O, ids, scale))
+            # --until-rest: stop once both criteria have held for a.confirm checks
+            if a.until_rest and len(series) > a.confirm and all(at_rest(r[1:], True) and at_rest(r[1:]) for r in series[-a.confirm:]):
+                break
+        if done in checkpoints and a.save:
+            fn = os.path.join(a.save, '%s_%d.yade.gz' % (a.one.replace(':', '_'), done))
+            O.save(fn)
+            saved[done] = fn
+    rest, restT = first_rest(series), first_rest(series, True)
+    phi, z, z_all = packing(O)
+    f = ig2_functors(O)
+    out = {'variant': a.one, 'grains': a.grains, 'steps': a.steps, 'dt': O.dt, 'seconds': seconds,
+           'secondsPerStep': seconds / done, 'stepsRun': done, 'restStep': rest, 'restStepTranslational': restT, 'series': series, 'phi': phi, 'Z': z, 'Z_all': z_all,
+           'colliderRuns': coll.numAction, 'meanInteractions': sum(candidates) / max(1, len(candidates)),
+           'meanReal': sum(real) / max(1, len(real)), 'saved': saved}
+    if f:
+        out.update({k: sum(getattr(x, k) for x in f) for k in ('nSolves', 'nIterations', 'nNotConverged', 'nSeparated', 'nDegenerate')})
+    print(json.dumps(out))
+
+
+def configure(O, variant):
+    """Turn a loaded state of a variant's shape into the variant: the preset of the
+    ellipsoid functors, or the aspherical flags of the sphere rows."""
+    shape, preset = split_variant(variant)
+    if preset is not None:
+        for f in ig2_functors(O):
+            f.accuracy = preset
+        return
+    asph = shape == 'spheres-asph'
+    for b in O.bodies:
+        if b.shape.__class__.__name__ == 'Sphere':
+            b.aspherical = asph
+    for e in O.engines:
+        if e.__class__.__name__ == 'InteractionLoop':
+            for law in e.lawDispatcher.functors:
+                law.sphericalBodies = not asph
+        elif e.__class__.__name__ == 'NewtonIntegrator':
+            e.exactAsphericalRot = asph
+
+
+def state_shape(variant):
+    """The shape whose saved state a variant starts from (the presets of one shape and
+    both sphere rows share a state)."""
+    shape, _ = split_variant(variant)
+    return 'spheres' if shape.startswith('spheres') else shape
+
+
+def run_prepare(a):
+    """Pour one shape for --steps steps (Balanced for ellipsoids) and save the state."""
+    import ellipack  # noqa: F401
+    from yade import O
+    variant = a.prepare if a.prepare == 'spheres' else a.prepare + '-balanced'
+    ids = build(variant, a.grains, a.seed, a.dt)
+    scale = sum(O.bodies[i].state.mass for i in ids) * 9.81 * D_EQ
+    t = time.perf_counter()
+    O.run(a.steps, True)
+    seconds = time.perf_counter() - t
+    O.save(a.save)
+    phi, z, z_all = packing(O)
+    print(json.dumps({'shape': a.prepare, 'steps': a.steps, 'seconds': seconds, 'state': a.save, 'rest': rest_state(O, ids, scale),
+                      'phi': phi, 'Z': z, 'Z_all': z_all, 'real': O.interactions.countReal(), 'interactions': len(O.interactions)}))
+
+
+def run_window(a):
+    """Load a saved state, make it the variant, run --warmup steps, then time --steps
+    steps; prints the JSON of the timed window as the last line."""
+    import ellipack  # noqa: F401
+    from yade import O
+    O.load(a.load)
+    configure(O, a.one)
+    O.run(a.warmup, True)
+    for f in ig2_functors(O):
+        f.resetCounters()
+    coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+    runs0 = coll.numAction
+    t = time.perf_counter()
+    O.run(a.steps, True)
+    seconds = time.perf_counter() - t
+    out = {'variant': a.one, 'steps': a.steps, 'seconds': seconds, 'secondsPerStep': seconds / a.steps, 'colliderRuns': coll.numAction - runs0,
+           'interactions': len(O.interactions), 'real': O.interactions.countReal()}
+    f = ig2_functors(O)
+    if f:
+        out.update({k: sum(getattr(x, k) for x in f) for k in ('nSolves', 'nIterations', 'nNotConverged', 'nSeparated', 'nDegenerate')})
+    print(json.dumps(out))
+
+
+def run_steps(a):
+    """The callgrind target: for each (state, variant) of --load/--one (comma-separated
+    lists), load the state, make it the variant, run --warmup steps, then --cg-steps
+    steps between two calls of resetCounters (a function the steps never call; callgrind
+    --dump-before it): dumps 2, 4, ... hold exactly the counted windows."""
+    import ellipack
+    from yade import O
+    mark = ellipack.Ig2_Ellipsoid_Ellipsoid_ScGeom()
+    for fn, v in zip(a.load.split(','), a.one.split(',')):
+        O.load(fn)
+        configure(O, v)
+        O.run(a.warmup, True)
+        mark.resetCounters()    # dump: loading and warm-up (discarded)
+        O.run(a.cg_steps, True)
+        mark.resetCounters()    # dump: the window
+
+
+def spawn(args, pythonpath=None):
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+    if pythonpath:
+        env['PYTHONPATH'] = pythonpath
+    p = subprocess.run([sys.executable, os.path.abspath(__file__)] + args, stdout=subprocess.PIPE, text=True, env=env, check=True)
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+#: profile categories: (name, substrings of the inclusive functions summed)
+CATEGORIES = [
+    ('InteractionLoop', ['yade::InteractionLoop::action()']),
+    ('Ig2 ellipsoid functors', ['yade::Ig2_Ellipsoid_Ellipsoid_ScGeom::go(', 'yade::Ig2_Wall_Ellipsoid_ScGeom::go(',
+                                'yade::Ig2_Sphere_Ellipsoid_ScGeom::go(', 'yade::Ig2_Box_Ellipsoid_ScGeom::go(',
+                                'yade::Ig2_Facet_Ellipsoid_ScGeom::go(']),
+    ('  kernel (solver)', ['ellipack::kernel::detail::contactCore<', 'ellipack::kernel::ContactResult<double> ellipack::kernel::contactSphereSphere<',
+                           'ellipack::kernel::detail::polytopeEllipsoid<']),
+    ('  fill + ScGeom::precompute', ['yade::EllipsoidIGeomFunctor::fill(']),
+    ('Ig2 sphere functors (YADE)', ['yade::Ig2_Sphere_Sphere_ScGeom::go(', 'yade::Ig2_Wall_Sphere_ScGeom::go(']),
+    ('Ip2 (YADE)', ['yade::Ip2_FrictMat_FrictMat_FrictPhys::go(']),
+    ('Law2 (YADE)', ['yade::Law2_ScGeom_FrictPhys_CundallStrack::go(']),
+    ('NewtonIntegrator (YADE)', ['yade::NewtonIntegrator::action()']),
+    ('collider (YADE, incl. bound functors)', ['yade::InsertionSortCollider::action()']),
+    ('  Bo1_Ellipsoid_Aabb', ['yade::Bo1_Ellipsoid_Aabb::go(']),
+    ('EllipsoidBoundGuard', ['yade::EllipsoidBoundGuard::action()']),
+    ('ForceResetter (YADE)', ['yade::ForceResetter::action()']),
+]
+
+
+def _annotate(fn, steps):
+    ann = subprocess.run(['callgrind_annotate', '--inclusive=yes', '--threshold=99.9', fn], stdout=subprocess.PIPE, text=True,
+                         check=True).stdout
+    funcs = {}
+    for line in ann.splitlines():
+        parts = line.split(None, 2)
+        if len(parts) < 3 or not parts[0][0].isdigit() or 'PROGRAM TOTALS' in line:
+            continue
+        name = parts[2].split(' [')[0]
+        name = name.split(':', 1)[1] if name.startswith(('???:', '/')) or name.split(':', 1)[0].endswith(('.cpp', '.hpp', '.h', '.c', '.S')) else name
+        funcs[name] = max(funcs.get(name, 0), int(parts[0].replace(',', '')))
+    total = next(v for k, v in funcs.items() if 'yade::Scene::moveToNextTimeStep' in k)
+    cats = {c: sum(v for k, v in funcs.items() if any(k.startswith(p) for p in pats)) / steps for c, pats in CATEGORIES}
+    top = {k: v / steps for k, v in sorted(funcs.items(), key=lambda kv: -kv[1])[:40]}
+    return {'IrPerStep': total / steps, 'categories': cats, 'top': top}
+
+
+def callgrind(states, variants, steps, warmup, outdir, tag, pythonpath=None):
+    """Instructions of `steps` steps of each variant from its saved state after `warmup`
+    steps (Scene::moveToNextTimeStep, inclusive), all in one valgrind process: per step,
+    per profile category and the functions with the largest inclusive counts."""
+    base = os.path.join(outdir, tag.replace(':', '_') + '.cg')
+    cmd = ['valgrind', '--tool=callgrind', '--callgrind-out-file=' + base, '--toggle-collect=yade::Scene::moveToNextTimeStep*',
+           '--dump-before=yade::EllipsoidIGeomFunctor::resetCounters*', sys.executable, os.path.abspath(__file__), '--load', ','.join(states),
+           '--one', ','.join(variants), '--cg', '--cg-steps', str(steps), '--warmup', str(warmup)]
+    env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
+    if pythonpath:
+        env['PYTHONPATH'] = pythonpath
+    subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True, env=env)
+    return {v: _annotate('%s.%d' % (base, 2 * (k + 1)), steps) for k, v in enumerate(variants)}
+
+
+def preset_errors(states):
+    """Depth and normal error of each preset against Exact, contact by contact, from each
+    real ellipsoid-ellipsoid interaction's previous normal (its warm start in the scene)."""
+    import numpy as np
+    import ellipack
+    from yade import O
+    out = {p: {'depth': [], 'angle': [], 'iterations': [], 'capped': 0} for p in PRESETS}
+    for fn in states:
+        O.load(fn)
+        for i in O.interactions:
+            if not i.isReal:
+                continue
+            b1, b2 = O.bodies[i.id1], O.bodies[i.id2]
+            if b1.shape.__class__.__name__ != 'Ellipsoid' or b2.shape.__class__.__name__ != 'Ellipsoid':
+                continue
+            args = (b1.state.pos, b1.state.ori, b1.shape.semiAxes, b2.state.pos, b2.state.ori, b2.shape.semiAxes)
+            warm = i.geom.normal
+            lref = min(min(b1.shape.semiAxes), min(b2.shape.semiAxes))
+            ref = ellipack.contact(*args, accuracy='exact', warmNormal=warm)
+            for p in PRESETS:
+                r = ellipack.contact(*args, accuracy=p, warmNormal=warm)
+                out[p]['depth'].append(abs(r['distance'] - ref['distance']) / lref)
+                c = max(-1., min(1., sum(r['normal'][k] * ref['normal'][k] for k in range(3))))
+                out[p]['angle'].append(math.acos(c))
+                out[p]['iterations'].append(r['iterations'])
+                out[p]['capped'] += r['status'] == 'iterationCap'
+    res = {}
+    for p, v in out.items():
+        d, g = np.array(v['depth']), np.array(v['angle'])
+        res[p] = {'contacts': len(d), 'depthMedian': float(np.median(d)) if len(d) else None,
+                  'depthMax': float(d.max()) if len(d) else None, 'angleMedian': float(np.median(g)) if len(d) else None,
+                  'angleMax': float(g.max()) if len(d) else None, 'meanIterations': float(np.mean(v['iterations'])) if len(d) else None,
+                  'iterationCap': v['capped']}
+    return res
+
+
+def summary(rows, key):
+    import numpy as np
+    v = np.array([r[key] for r in rows if r.get(key) is not None], float)
+    if len(v) == 0:
+        return None
+    return {'mean': float(v.mean()), 'se': float(v.std(ddof=1) / math.sqrt(len(v))) if len(v) > 1 else None, 'n': int(len(v)),
+            'all': v.tolist(), 'missing': len(rows) - len(v)}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--grains', type=int, default=1000)
+    ap.add_argument('--prepare-steps', type=int, default=20000, help='steps of the pour that makes each shape\'s saved state')
+    ap.add_argument('--steps', type=int, default=1000, help='timed steps of a window (from the saved state)')
+    ap.add_argument('--warmup', type=int, default=20, help='untimed steps after loading, before a window')
+    ap.add_argument('--repeats', type=int, default=3)
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--variants', default='spheres,spheres-asph,e1:1:1-balanced,p2:1-fast,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced')
+    ap.add_argument('--builds', default='',
+                    help='name=PYTHONPATH,... of the builds compared in the same sitting (default: the current PYTHONPATH, named "this")')
+    ap.add_argument('--states', default=None, help='folder of saved states to reuse (made there if missing)')
+    ap.add_argument('--cg-steps', type=int, default=20)
+    ap.add_argument('--no-callgrind', action='store_true')
+    ap.add_argument('--rest-seeds', type=int, default=0, help='steps-to-rest study: seeds per variant (0: none)')
+    ap.add_argument('--rest-variants', default='spheres,e1:1:1-balanced,p2:1-balanced,o1:2-balanced,p4:1-balanced')
+    ap.add_argument('--rest-cap', type=int, default=300000, help='largest number of steps of a steps-to-rest run')
+    ap.add_argument('--check', type=int, default=1000, help='steps between rest checks (steps-to-rest study)')
+    ap.add_argument('--out', default=None, help='JSON file for all results')
+    ap.add_argument('--one', help=argparse.SUPPRESS)
+    ap.add_argument('--dt', type=float, help=argparse.SUPPRESS)
+    ap.add_argument('--save', help=argparse.SUPPRESS)
+    ap.add_argument('--load', help=argparse.SUPPRESS)
+    ap.add_argument('--prepare', help=argparse.SUPPRESS)
+    ap.add_argument('--cg', action='store_true', help=argparse.SUPPRESS)
+    ap.add_argument('--windows', default='2', help=argparse.SUPPRESS)
+    ap.add_argument('--until-rest', type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument('--confirm', type=int, default=3, help=argparse.SUPPRESS)
+    ap.add_argument('--errors', nargs='*', help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    a.windows = [float(w) for w in a.windows.split(',')]
+    if a.prepare:
+        return run_prepare(a)
+    if a.load and a.one:
+        return run_steps(a) if a.cg else run_window(a)
+    if a.one:
+        return run_one(a)
+    if a.errors is not None:
+        print(json.dumps(preset_errors(a.errors)))
+        return
+    variants = [v.strip() for v in a.variants.split(',') if v.strip()]
+    rest_variants = [v.strip() for v in a.rest_variants.split(',') if v.strip()] if a.rest_seeds else []
+    for v in variants + rest_variants:
+        split_variant(v)
+    builds = [tuple(b.split('=', 1)) for b in a.builds.split(',') if b] or [('this', os.environ.get('PYTHONPATH'))]
+    import numpy as np
+    import ellipack  # noqa: F401
+    dt = common_dt()
+    work = tempfile.mkdtemp(prefix='bench_scene_')
+    states_dir = a.states or work
+    os.makedirs(states_dir, exist_ok=True)
+    log = lambda *x: print(*x, file=sys.stderr, flush=True)  # noqa: E731
+    out = {'grains': a.grains, 'prepareSteps': a.prepare_steps, 'steps': a.steps, 'warmup': a.warmup, 'repeats': a.repeats, 'dt': dt, 'seed': a.seed,
+           'cgSteps': a.cg_steps, 'builds': builds, 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()), 'cpus': os.cpu_count(),
+           'loadBefore': os.getloadavg()}
+    # 1. one saved state per shape: the pour of --prepare-steps steps (first build, Balanced)
+    states, prepared = {}, {}
+    for shape in sorted({state_shape(v) for v in variants}):
+        fn = os.path.join(states_dir, 'state_%s_n%d_s%d_p%d.yade.gz' % (shape.replace(':', '_'), a.grains, a.seed, a.prepare_steps))
+        if not os.path.exists(fn):
+            prepared[shape] = spawn(['--prepare', shape, '--grains', str(a.grains), '--seed', str(a.seed), '--steps', str(a.prepare_steps),
+                                     '--dt', repr(dt), '--save', fn], builds[0][1])
+            log('state %-8s %d steps in %.0f s: phi %.4f, Z %.3f, %d real contacts' % (
+                shape, a.prepare_steps, prepared[shape]['seconds'], prepared[shape]['phi'], prepared[shape]['Z'], prepared[shape]['real']))
+        states[shape] = fn
+    out['states'], out['prepared'] = states, prepared
+    # 2. timed windows, interleaved (round-robin over builds and variants)
+    runs = {(b, v): [] for b, _ in builds for v in variants}
+    for r in range(a.repeats):
+        for b, path in builds:
+            for v in variants:
+                res = spawn(['--load', states[state_shape(v)], '--one', v, '--steps', str(a.steps), '--warmup', str(a.warmup)], path)
+                runs[(b, v)].append(res)
+                log('%-6s %-16s round %d: %.4f ms/step' % (b, v, r, 1e3 * res['secondsPerStep']))
+    ref = (builds[-1][0], 'spheres')   # the same-round spheres of the last build: YADE's code, the same in every build
+    table = {}
+    for (b, v), rs in runs.items():
+        if not rs:
+            continue
+        row = {k: rs[0].get(k) for k in ('interactions', 'real', 'colliderRuns', 'nSolves', 'nIterations', 'nNotConverged', 'nSeparated')}
+        row['secondsPerStep'] = float(np.median([x['secondsPerStep'] for x in rs]))
+        row['all'] = [x['secondsPerStep'] for x in rs]
+        if ref in runs:
+            row['ratioPerRound'] = [x['secondsPerStep'] / s['secondsPerStep'] for x, s in zip(rs, runs[ref])]
+            row['ratio'] = float(np.median(row['ratioPerRound']))
+        table['%s %s' % (b, v)] = row
+    out['table'] = table
+    # 3. instruction counts of the same steps
+    if not a.no_callgrind:
+        for b, path in builds:
+            cg = callgrind([states[state_shape(v)] for v in variants], variants, a.cg_steps, a.warmup, work, b, path)
+            for v in variants:
+                key = '%s %s' % (b, v)
+                table.setdefault(key, {})['callgrind'] = cg[v]
+                log('%-6s %-16s %.4e Ir/step' % (b, v, cg[v]['IrPerStep']))
+        sref = '%s spheres' % builds[-1][0]
+        if sref in table:
+            for row in table.values():
+                if 'callgrind' in row:
+                    row['callgrind']['ratio'] = row['callgrind']['IrPerStep'] / table[sref]['callgrind']['IrPerStep']
+    # 4. errors of each preset in the prolate scene, contact by contact against Exact
+    if 'p2:1' in states:
+        out['presetErrors'] = spawn(['--errors', states['p2:1']], builds[-1][1])
+    # 5. steps to rest over seeds (the whole pour, --rest-cap steps at most)
+    if rest_variants:
+        rest = {}
+        common = ['--grains', str(a.grains), '--check', str(a.check), '--dt', repr(dt)]
+        for seed in range(1, a.rest_seeds + 1):
+            for v in rest_variants:
+                res = spawn(['--one', v, '--steps', str(a.rest_cap), '--until-rest', str(a.rest_cap), '--seed', str(seed)] + common, builds[-1][1])
+                res.pop('series', None)
+                rest.setdefault(v, []).append(res)
+                log('rest %-16s seed %d: %s steps (translation %s), phi %.4f, Z %.3f' % (v, seed, res['restStep'], res['restStepTranslational'],
+                                                                                       res['phi'], res['Z']))
+        out['rest'] = {v: {'restStep': summary(rs, 'restStep'), 'restStepTranslational': summary(rs, 'restStepTranslational'),
+                           'phi': summary(rs, 'phi'), 'Z': summary(rs, 'Z'), 'cap': a.rest_cap} for v, rs in rest.items()}
+    out['loadAfter'] = os.getloadavg()
+    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
+    print(json.dumps(out, indent=1))
+    if a.out:
+        with open(a.out, 'w') as fh:
+            json.dump(out, fh, indent=1)
+
+
+if __name__ == '__main__':
+    main()
