@@ -42,6 +42,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import tempfile
@@ -249,6 +250,9 @@ def configure(O, variant):
     ellipsoid functors, or the aspherical flags of the sphere rows."""
     shape, preset = split_variant(variant)
     if preset is not None:
+        from ellipack import scene
+        if preset not in scene.accuracies():   # 'fast' exists only in builds before its removal
+            raise ValueError('variant %s: this build has no accuracy %r (it has %s)' % (variant, preset, scene.accuracies()))
         for f in ig2_functors(O):
             f.accuracy = preset
         return
@@ -341,9 +345,12 @@ CATEGORIES = [
     ('Ig2 ellipsoid functors', ['yade::Ig2_Ellipsoid_Ellipsoid_ScGeom::go(', 'yade::Ig2_Wall_Ellipsoid_ScGeom::go(',
                                 'yade::Ig2_Sphere_Ellipsoid_ScGeom::go(', 'yade::Ig2_Box_Ellipsoid_ScGeom::go(',
                                 'yade::Ig2_Facet_Ellipsoid_ScGeom::go(']),
-    ('  kernel (solver)', ['ellipack::kernel::detail::contactCore<', 'ellipack::kernel::ContactResult<double> ellipack::kernel::contactSphereSphere<',
+    ('  kernel (solver)', ['ellipack::kernel::detail::contactCore<', 'ellipack::kernel::contactSphereSphere<',
                            'ellipack::kernel::detail::polytopeEllipsoid<']),
+    ('  prepare in a functor (cache missed)', ['yade::Ellipsoid::prepareLocal(']),
+    ('  counters (OpenMPAccumulator)', ['yade::EllipsoidIGeomFunctor::countSeparated(']),
     ('  fill + ScGeom::precompute', ['yade::EllipsoidIGeomFunctor::fill(']),
+    ('    ScGeom::precompute (YADE)', ['yade::ScGeom::precompute(']),
     ('Ig2 sphere functors (YADE)', ['yade::Ig2_Sphere_Sphere_ScGeom::go(', 'yade::Ig2_Wall_Sphere_ScGeom::go(']),
     ('Ip2 (YADE)', ['yade::Ip2_FrictMat_FrictMat_FrictPhys::go(']),
     ('Law2 (YADE)', ['yade::Law2_ScGeom_FrictPhys_CundallStrack::go(']),
@@ -351,6 +358,7 @@ CATEGORIES = [
     ('collider (YADE, incl. bound functors)', ['yade::InsertionSortCollider::action()']),
     ('  Bo1_Ellipsoid_Aabb', ['yade::Bo1_Ellipsoid_Aabb::go(']),
     ('EllipsoidBoundGuard', ['yade::EllipsoidBoundGuard::action()']),
+    ('  prepare (per-body cache)', ['ellipack::kernel::reorient<']),
     ('ForceResetter (YADE)', ['yade::ForceResetter::action()']),
 ]
 
@@ -360,14 +368,16 @@ def _annotate(fn, steps):
                          check=True).stdout
     funcs = {}
     for line in ann.splitlines():
-        parts = line.split(None, 2)
-        if len(parts) < 3 or not parts[0][0].isdigit() or 'PROGRAM TOTALS' in line:
+        m = re.match(r'^\s*([\d,]+)\s+(?:\(\s*[\d.]+%\)\s+)?(.*)$', line)
+        if not m or 'PROGRAM TOTALS' in line:
             continue
-        name = parts[2].split(' [')[0]
+        name = m.group(2).split(' [')[0]
         name = name.split(':', 1)[1] if name.startswith(('???:', '/')) or name.split(':', 1)[0].endswith(('.cpp', '.hpp', '.h', '.c', '.S')) else name
-        funcs[name] = max(funcs.get(name, 0), int(parts[0].replace(',', '')))
+        funcs[name] = max(funcs.get(name, 0), int(m.group(1).replace(',', '')))
     total = next(v for k, v in funcs.items() if 'yade::Scene::moveToNextTimeStep' in k)
-    cats = {c: sum(v for k, v in funcs.items() if any(k.startswith(p) for p in pats)) / steps for c, pats in CATEGORIES}
+    # a function counts if its name contains a pattern (templates carry their return type first); thunks are not counted twice
+    cats = {c: sum(v for k, v in funcs.items() if not k.startswith('non-virtual thunk') and any(p in k for p in pats)) / steps
+            for c, pats in CATEGORIES}
     top = {k: v / steps for k, v in sorted(funcs.items(), key=lambda kv: -kv[1])[:40]}
     return {'IrPerStep': total / steps, 'categories': cats, 'top': top}
 
@@ -393,7 +403,8 @@ def preset_errors(states):
     import numpy as np
     import ellipack
     from yade import O
-    out = {p: {'depth': [], 'angle': [], 'iterations': [], 'capped': 0} for p in PRESETS}
+    from ellipack import scene
+    out = {p: {'depth': [], 'angle': [], 'iterations': [], 'capped': 0} for p in PRESETS if p in scene.accuracies()}
     for fn in states:
         O.load(fn)
         for i in O.interactions:
@@ -406,7 +417,7 @@ def preset_errors(states):
             warm = i.geom.normal
             lref = min(min(b1.shape.semiAxes), min(b2.shape.semiAxes))
             ref = ellipack.contact(*args, accuracy='exact', warmNormal=warm)
-            for p in PRESETS:
+            for p in out:
                 r = ellipack.contact(*args, accuracy=p, warmNormal=warm)
                 out[p]['depth'].append(abs(r['distance'] - ref['distance']) / lref)
                 c = max(-1., min(1., sum(r['normal'][k] * ref['normal'][k] for k in range(3))))
@@ -432,6 +443,54 @@ def summary(rows, key):
             'all': v.tolist(), 'missing': len(rows) - len(v)}
 
 
+def markdown(out):
+    """The tables of doc/performance.md from a result JSON (--markdown FILE)."""
+    t = out['table']
+    builds = [b for b, _ in out['builds']]
+    variants = []
+    for k in t:
+        v = k.split(' ', 1)[1]
+        if v not in variants:
+            variants.append(v)
+    n = out['grains']
+    head = ['variant', 'real contacts / grain']
+    for b in builds:
+        head += ['%s: Ir/step' % b, '%s: Ir vs spheres' % b, '%s: wall vs spheres (median of %d)' % (b, out['repeats'])]
+    lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for v in variants:
+        row = [v, '%.2f' % (t['%s %s' % (builds[-1], v)].get('real', float('nan')) / n)]
+        for b in builds:
+            r = t.get('%s %s' % (b, v), {})
+            cg = r.get('callgrind', {})
+            row += ['%.3g M' % (cg['IrPerStep'] / 1e6) if cg else '–', '%.2f' % cg['ratio'] if 'ratio' in cg else '–',
+                    '%.2f' % r['ratio'] if 'ratio' in r else '–']
+        lines.append('| ' + ' | '.join(row) + ' |')
+    lines.append('')
+    cats = None
+    for v in variants:
+        cg = t['%s %s' % (builds[-1], v)].get('callgrind')
+        if cg:
+            cats = list(cg['categories'])
+            break
+    if cats:
+        head = ['instructions per grain-step (%s)' % builds[-1]] + variants
+        lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+        for c in cats:
+            lines.append('| ' + ' | '.join([c.replace('  ', '&nbsp;&nbsp;')] + ['%.0f' % (t['%s %s' % (builds[-1], v)]['callgrind']['categories'][c] / n)
+                                                                             for v in variants]) + ' |')
+        lines.append('| ' + ' | '.join(['whole step'] + ['%.0f' % (t['%s %s' % (builds[-1], v)]['callgrind']['IrPerStep'] / n) for v in variants]) + ' |')
+        lines.append('')
+    head = ['solver counters per step (timed window)'] + ['%s %s' % (b, v) for b in builds for v in variants if 'nSolves' in t.get('%s %s' % (b, v), {})
+                                                          and t['%s %s' % (b, v)]['nSolves'] is not None]
+    keys = [k for k in head[1:]]
+    if keys:
+        lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+        for c in ('nSolves', 'nSeparated', 'nIterations', 'nNotConverged'):
+            lines.append('| ' + ' | '.join([c] + ['%.0f' % (t[k][c] / out['steps']) for k in keys]) + ' |')
+        lines.append('')
+    return '\n'.join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--grains', type=int, default=1000)
@@ -440,7 +499,7 @@ def main():
     ap.add_argument('--warmup', type=int, default=20, help='untimed steps after loading, before a window')
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--variants', default='spheres,spheres-asph,e1:1:1-balanced,p2:1-fast,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced')
+    ap.add_argument('--variants', default='spheres,spheres-asph,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced')
     ap.add_argument('--builds', default='',
                     help='name=PYTHONPATH,... of the builds compared in the same sitting (default: the current PYTHONPATH, named "this")')
     ap.add_argument('--states', default=None, help='folder of saved states to reuse (made there if missing)')
@@ -461,7 +520,12 @@ def main():
     ap.add_argument('--until-rest', type=int, default=0, help=argparse.SUPPRESS)
     ap.add_argument('--confirm', type=int, default=3, help=argparse.SUPPRESS)
     ap.add_argument('--errors', nargs='*', help=argparse.SUPPRESS)
+    ap.add_argument('--markdown', help='print the tables of doc/performance.md from a result JSON and exit')
     a = ap.parse_args()
+    if a.markdown:
+        with open(a.markdown) as fh:
+            print(markdown(json.load(fh)))
+        return
     a.windows = [float(w) for w in a.windows.split(',')]
     if a.prepare:
         return run_prepare(a)
