@@ -100,7 +100,7 @@ protected:
 public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(EllipsoidIGeomFunctor,IGeomFunctor,"Common base of ellipack's ellipsoid :yref:`IGeomFunctor` classes: the accuracy setting of the minimum-distance contact solver and its outcome counters. The warm start of each solve is the interaction's previous :yref:`normal<ScGeom.normal>`; a collider candidate found apart keeps its separating normal in a geom without phys (it stays non-real), so that while the pair stays apart each step costs two support evaluations instead of a cold solve.",
-		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset: ``'fast'`` (one warm-started Newton step per contact and step, ≤ 6 from a cold start; tolerance 1e-4), ``'balanced'`` (tolerance 1e-6 of the smaller semi-axis on the contact-point mismatch, ≤ 20 steps; depth error ~1e-12), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md."))
+		((string,accuracy,"balanced",Attr::triggerPostLoad,"Contact-solver preset (names: ``ellipack.scene.accuracies()``): ``'balanced'`` (tolerance 1e-6 of the smaller semi-axis on the contact-point mismatch, ≤ 20 steps; depth error ~1e-12), ``'exact'`` (1e-12, ≤ 60 steps). Measured cost and error of each: doc/kernel.md, doc/performance.md. There is no ``'fast'``: it was not faster in a scene (doc/performance.md); loosen ``tolerance``/``maxIterations`` instead."))
 		((Real,tolerance,-1,Attr::triggerPostLoad,"Convergence tolerance relative to the smaller semi-axis [-]; negative: the preset's."))
 		((int,maxIterations,-1,Attr::triggerPostLoad,"Newton steps allowed per solve; negative: the preset's."))
 		// ---- Hertz radii (HertzRadii.hpp) ----

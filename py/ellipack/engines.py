@@ -67,9 +67,9 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     :param law: ``'frict'`` (FrictPhys + CundallStrack), ``'viscoelastic'`` or ``'hertz'``
         (YADE's Hertz–Mindlin with the radius of Hertz's elliptical contact, from the
         curvature of both surfaces; not in periodic scenes); doc/contacts.md says which to choose
-    :param accuracy: contact-solver preset of the ellipsoid functors (``'fast'``,
-        ``'balanced'``, ``'exact'``: ``ellipack.scene.accuracies()``; cost and error in
-        doc/kernel.md)
+    :param accuracy: contact-solver preset of the ellipsoid functors (``'balanced'``,
+        ``'exact'``: ``ellipack.scene.accuracies()``; cost and error in doc/kernel.md and
+        doc/performance.md)
     :param verletDist: collider sweep distance [m]; default 0.25 × the smallest
         equivalent radius (abc)^(1/3) of the grains
     :param extra: engines inserted before NewtonIntegrator (e.g. a VibrationEngine)

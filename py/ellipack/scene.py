@@ -27,7 +27,7 @@ from .snapshot import Snapshot  # noqa: E402
 __all__ = ['snapshot_from_scene', 'container_bodies', 'accuracies', 'check_accuracy', 'wrapper']
 
 #: accuracy presets assumed when the extension does not export ``ACCURACIES``
-_FALLBACK_ACCURACIES = ('fast', 'balanced', 'exact')
+_FALLBACK_ACCURACIES = ('balanced', 'exact')
 
 
 def _refresh_dispatchers(engines):

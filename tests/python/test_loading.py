@@ -165,7 +165,7 @@ def test_accuracy_names_come_from_the_extension(O, monkeypatch):
     from ellipack import scene
     from ellipack.deposit import Box, Family, Fixed, Mixture, deposit
     assert scene.check_accuracy('balanced') == 'balanced'
-    with pytest.raises(ValueError, match="accuracy must be one of 'fast', 'balanced', 'exact'"):
+    with pytest.raises(ValueError, match="accuracy must be one of 'balanced', 'exact', got 'precise'"):
         ellipack.engines(O, shapes={'Ellipsoid'}, accuracy='precise')
     monkeypatch.setattr(ellipack._ellipack, 'ACCURACIES', ('quick', 'careful'), raising=False)
     assert scene.accuracies() == ('quick', 'careful')
@@ -194,3 +194,7 @@ def test_exported_accuracies_are_what_the_functors_accept(O):
     listed = ', '.join("'%s'" % n for n in names)
     with pytest.raises(Exception, match='accuracy must be one of %s, got' % re.escape(listed)):
         functors[0].accuracy = 'precise'
+    # 'fast' was removed (not faster in a scene: doc/performance.md); it is refused, not ignored
+    assert 'fast' not in names
+    with pytest.raises(Exception, match="got 'fast'"):
+        functors[0].accuracy = 'fast'

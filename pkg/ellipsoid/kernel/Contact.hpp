@@ -99,11 +99,15 @@ enum class Accuracy { Fast, Balanced, Exact };
 
 /// Preset names, as the YADE functors' `accuracy` attribute takes them: the one table the
 /// functors parse with and that Python reads (ellipack._ellipack.ACCURACIES).
+/// Accuracy::Fast is not among them: per contact it is cheaper (doc/kernel.md), but in a
+/// scene it saved 8 % of the instructions of a step, not the 1.3× a preset called "fast"
+/// must deliver, at 1e4× Balanced's depth error (doc/performance.md); a scene can still
+/// loosen Balanced with the functors' tolerance and maxIterations.
 struct AccuracyName {
 	const char* name;
 	Accuracy    value;
 };
-inline constexpr AccuracyName accuracyNames[] = { { "fast", Accuracy::Fast }, { "balanced", Accuracy::Balanced }, { "exact", Accuracy::Exact } };
+inline constexpr AccuracyName accuracyNames[] = { { "balanced", Accuracy::Balanced }, { "exact", Accuracy::Exact } };
 
 /// The preset called `name` (accuracyNames); false if there is none.
 inline bool parseAccuracy(std::string_view name, Accuracy& a)
