@@ -157,8 +157,64 @@ def _timeStepLength(semiAxes):
     return _ellipack.timeStepLength(semiAxes)
 
 
-def _bodyCriticalTimeStep(b):
-    """P-wave-like critical time step of one body [s]; None for bodies without one."""
+#: overlap, as a fraction of a grain's smallest semi-axis, up to which the time step of a
+#: Hertz-Mindlin scene holds (criticalTimeStep): twice the 5 % that a settled packing is
+#: checked against (doc/validation.md, Extremes)
+HERTZ_OVERLAP = 0.1
+
+
+def hertzPlaneRadius(k1, k2):
+    """Hertz radius R_H [m] of a surface with principal curvatures ``k1``, ``k2`` [1/m]
+    pressed on a flat one: P = 4/3 E* sqrt(R_H) δ^(3/2) is Hertz's elliptical load–approach
+    curve (Johnson, Contact Mechanics, §4.2; the C++ functors' kernel/Hertz.hpp, here from
+    SciPy's complete elliptic integrals). A sphere of radius r gives r."""
+    from scipy import optimize, special
+    A, B = sorted((0.5 * float(k1), 0.5 * float(k2)))
+    if not (A > 0 and math.isfinite(B)):
+        raise ValueError('hertzPlaneRadius needs positive finite curvatures, got %r, %r' % (k1, k2))
+    if B / A < 1 + 1e-12:
+        return 1. / (2 * A)
+
+    def KE(x):                          # x = ln(1 - e²) = ln (b/a)²
+        p = math.exp(x)
+        return float(special.ellipkm1(p)), float(special.ellipe(1 - p)), p
+
+    def g(x):
+        K, E, p = KE(x)
+        return (E / p - K) / (K - E) - B / A
+    x = optimize.brentq(g, -200., -1e-9, xtol=1e-14, rtol=1e-14)
+    K, E, p = KE(x)
+    return math.pi ** 2 / 4 * (K - E) / ((1 - p) * K ** 3 * A)
+
+
+@functools.lru_cache(maxsize=4096)
+def _hertzStiffnessFactor(semiAxes, poisson, overlap):
+    """Upper bound of kn_Hertz / kn_linear for one ellipsoid at an overlap ``overlap`` ×
+    its smallest semi-axis, with kn_linear = E h the stiffness criticalTimeStep assumes
+    (h the support distance) and kn_Hertz = dF/dδ = 2 E* sqrt(R_H δ) of ``law='hertz'``
+    (curvature radii, Ig2 ``hertzRadii``). The ratio is largest at the vertex of the
+    smallest semi-axis s3 (the flattest point, h = s3, principal radii s1²/s3, s2²/s3)
+    against a flat wall of the same material (E* = E / (2 (1 - ν²)); two grains face on
+    face have half that R_H): sqrt(R_H overlap s3) / ((1 - ν²) s3). At least 1."""
+    s1, s2, s3 = sorted(semiAxes, reverse=True)
+    RH = hertzPlaneRadius(s3 / s1 ** 2, s3 / s2 ** 2)
+    return max(1., math.sqrt(RH * overlap * s3) / ((1 - poisson ** 2) * s3))
+
+
+def usesHertz(O=None):
+    """True if an InteractionLoop of the scene runs a Hertz-Mindlin law (``Law2_ScGeom_MindlinPhys_*``)."""
+    O = O or _w.Omega()
+    for e in O.engines:
+        disp = getattr(e, 'lawDispatcher', None)
+        if disp is not None and any(f.__class__.__name__.startswith('Law2_ScGeom_MindlinPhys') for f in disp.functors):
+            return True
+    return False
+
+
+def _bodyCriticalTimeStep(b, hertzOverlap=None):
+    """P-wave-like critical time step of one body [s]; None for bodies without one. With
+    ``hertzOverlap`` (a Hertz-Mindlin scene) an ellipsoid's is divided by
+    sqrt(_hertzStiffnessFactor)."""
     mat = b.mat
     young = getattr(mat, 'young', None)
     if not young or not (young > 0) or not (mat.density > 0):
@@ -169,10 +225,14 @@ def _bodyCriticalTimeStep(b):
         return b.shape.radius / c               # = yade.utils.PWaveTimeStep for spheres
     if name != 'Ellipsoid':
         return None
-    return _timeStepLength(tuple(b.shape.semiAxes)) / c
+    s = tuple(b.shape.semiAxes)
+    dt = _timeStepLength(s) / c
+    if hertzOverlap:
+        dt /= math.sqrt(_hertzStiffnessFactor(s, float(getattr(mat, 'poisson', 0.)), float(hertzOverlap)))
+    return dt
 
 
-def criticalTimeStep(O=None):
+def criticalTimeStep(O=None, hertz=None, hertzOverlap=HERTZ_OVERLAP):
     """Critical time step of a scene with ellipsoids and spheres [s], in the sense of
     ``yade.utils.PWaveTimeStep`` (which sees spheres only): the minimum over bodies of
     L/sqrt(E/ρ), with L the radius for a sphere and ``ellipack.timeStepLength(semiAxes)``
@@ -182,9 +242,23 @@ def criticalTimeStep(O=None):
     and rotation (generalised inverse mass 1/m + (x×n)ᵀI⁻¹(x×n)). Equal to the radius
     for a sphere; 0.65 r_eq for a 2:1 prolate, 0.23 r_eq for a 20:1 needle (r_eq the
     equivalent radius). Stability measured in doc/contacts.md. Use a fraction of it
-    (e.g. 0.3) as ``O.dt``."""
+    (e.g. 0.3) as ``O.dt``.
+
+    :param hertz: the scene's contacts are Hertz-Mindlin (``engines(law='hertz')``); None:
+        True when ``O.engines`` run a ``Law2_ScGeom_MindlinPhys_*`` law (:func:`usesHertz`).
+        Hertz's stiffness 2E*sqrt(R_H δ) grows with the overlap δ and, from the curvature
+        radii, exceeds E h on the flat faces of discs and the sides of needles (a 20:1 disc
+        face at δ = 0.1 × its half-thickness: 6.9 × E h), so each ellipsoid's time step is
+        divided by the square root of that factor at δ = ``hertzOverlap`` × its smallest
+        semi-axis (1 for spheres and grains up to aspect ratio ~3: nothing changes there)"""
     O = O or _w.Omega()
-    dts = [dt for dt in (_bodyCriticalTimeStep(b) for b in O.bodies if b is not None) if dt is not None]
+    if hertz is None:
+        hertz = usesHertz(O)
+    if hertz and not (isinstance(hertzOverlap, (int, float)) and 0 < hertzOverlap < 1):
+        raise ValueError('hertzOverlap must be a number in (0, 1) (fraction of the smallest semi-axis), got %r'
+                         % (hertzOverlap,))
+    ov = hertzOverlap if hertz else None
+    dts = [dt for dt in (_bodyCriticalTimeStep(b, ov) for b in O.bodies if b is not None) if dt is not None]
     if not dts:
         raise ValueError('criticalTimeStep: no sphere or ellipsoid with an elastic material (young, density > 0)')
     return min(dts)

@@ -348,3 +348,58 @@ def test_hertz_refuses_periodic_ellipsoid_scenes(O):
     with pytest.raises(ValueError, match='non-periodic'):
         engines(law='hertz')
     engines(law='frict')
+
+
+# --- time step of Hertz scenes ----------------------------------------------------------------
+
+def _tangent_kn(O, s, ori, delta):
+    """Mindlin's tangent normal stiffness 3/2 kno √δ of the ellipsoid ``s`` pressed by
+    ``delta`` on a wall with its smallest semi-axis vertical (support distance s[2])."""
+    O.reset()
+    material(O)
+    i = pressed_once(O, [utils.wall(0, axis=2, sense=1), ellipsoid((0, 0, s[2] - delta), s, orientation=ori)])
+    assert i.geom.penetrationDepth == pytest.approx(delta, rel=1e-9)
+    return 1.5 * i.phys.kno * math.sqrt(delta)
+
+
+@pytest.mark.parametrize('shape', ['disc20', 'needle20'])
+def test_critical_time_step_follows_hertz_stiffness_of_flat_faces(O, shape):
+    """criticalTimeStep assumes a contact stiffness E h (h the support distance). Hertz's
+    tangent stiffness 2E*√(R_H δ) on the flat face of a 20:1 disc (R_H = a²/c) or the side
+    of a 20:1 needle is several times that at δ = HERTZ_OVERLAP × c: the functor's kn there
+    is the closed form, and the Hertz scene's time step is the linear one / √(kn / E c)."""
+    from ellipack.engines import HERTZ_OVERLAP
+    a, c = 4e-3, 2e-4
+    delta = HERTZ_OVERLAP * c
+    if shape == 'disc20':
+        s, ori = (a, a, c), Quaternion.Identity
+        RH = a * a / c                               # the pole of an oblate spheroid is spherical
+        expected = math.sqrt(RH * delta) / ((1 - POISSON ** 2) * c)
+        assert expected == pytest.approx(20 * math.sqrt(HERTZ_OVERLAP) / (1 - POISSON ** 2), rel=1e-12)
+    else:
+        s, ori = (a, c, c), Quaternion.Identity      # lying on its side: radii a²/c (along x) and c
+        P, _ = hertz_elliptical(c / (2 * a * a), 1 / (2 * c), delta)
+        kn_closed = 1.5 * P / delta                  # P ∝ δ^(3/2)
+        expected = kn_closed / (YOUNG * c)
+    kn = _tangent_kn(O, s, ori, delta)
+    assert kn / (YOUNG * c) == pytest.approx(expected, rel=1e-6)
+    assert expected > 2                               # the linear law's stiffness would be unsafe
+    from ellipack.engines import criticalTimeStep, usesHertz
+    assert usesHertz(O)
+    linear = criticalTimeStep(O, hertz=False)
+    assert criticalTimeStep(O) == pytest.approx(linear / math.sqrt(expected), rel=1e-6)
+    O.engines = engines(law='frict')
+    assert not usesHertz(O) and criticalTimeStep(O) == linear
+
+
+def test_critical_time_step_of_hertz_scene_unchanged_for_rounded_grains(O):
+    """Spheres and grains of aspect ratio 2: Hertz's stiffness stays below E h at
+    HERTZ_OVERLAP, so a Hertz scene keeps the linear law's time step."""
+    material(O)
+    O.bodies.append([ellipsoid((0, 0, 0), (0.02, 0.01, 0.01)), ellipsoid((0, 0, 0.05), (0.01, 0.01, 0.005)),
+                     utils.sphere((0, 0, 0.1), 0.004)])
+    O.engines = engines(law='hertz')
+    from ellipack.engines import criticalTimeStep
+    assert criticalTimeStep(O) == criticalTimeStep(O, hertz=False)
+    with pytest.raises(ValueError, match='hertzOverlap'):
+        criticalTimeStep(O, hertzOverlap=0)
