@@ -5,8 +5,10 @@ heterogeneous ellipsoids, each compared with volume-equivalent spheres.
   (b) three sizes 1 : 1.5 : 5 (d = 1.5, 2.25, 7.5 mm), prolate 1.5, oblate 1.5, prolate 1.5.
 
 Run with ``bash scripts/main.sh`` (builds first) or
-``/usr/bin/python3 scripts/main.py [--scale S] [--out DIR] [--cases a,b] [--no-spheres] [--jobs N]``;
-``--scale`` multiplies the container cross-section (grain count ~ scale).
+``/usr/bin/python3 scripts/main.py [--scale S] [--out DIR] [--cases a,b] [--no-spheres] [--sphere-mode M] [--jobs N]``;
+``--scale`` multiplies the container cross-section (grain count ~ scale). The spheres are
+``--sphere-mode matched`` by default (integrated, damped and loaded as the ellipsoids, so that
+each comparison differs only in shape; ``yade``: plain YADE spheres); each row says which.
 The four deposits (two cases × ellipsoids/spheres) are independent YADE runs: they go
 to ``--jobs`` worker processes (default: the number of CPUs), one thread each, longest
 first, so that each run is deterministic (one thread: a fixed summation order) and both
@@ -119,7 +121,7 @@ def motion_pictures(key, kind, d, dmax):
     return jobs
 
 
-def run_case(key, c, spheres, outdir, seed):
+def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
     """Deposit, analyse and write one run; returns its row (``picture_failures``: the
     pictures and plots that failed)."""
     kind = 'spheres' if spheres else 'ellipsoids'
@@ -131,7 +133,8 @@ def run_case(key, c, spheres, outdir, seed):
     # window: the container shrunk by 2 mean equivalent diameters; rattlers: fewer than 2 contacts,
     # wall contacts counting (the analysis defaults for frictional packs)
     pk = depositAndAnalyse(c['mixture'], c['container'], c['targetHeight'], c['layerThickness'], seed=seed,
-                           vibration=VIBRATION, stability=STABILITY, spheres=spheres, O=O, measureStepCost=True,
+                           vibration=VIBRATION, stability=STABILITY, spheres=sphereMode if spheres else False, O=O,
+                           measureStepCost=True,
                            progress=lambda s: print('  ' + s, flush=True),
                            record=Recorder(os.path.join(d, 'series'), every=RECORD_EVERY))
     res, snap, summ = pk.result, pk.snapshot, pk.summary
@@ -140,7 +143,7 @@ def run_case(key, c, spheres, outdir, seed):
     analysis.write_summary_csvs(summ, os.path.join(d, 'summary'))
     snap.to_npz(os.path.join(d, 'snapshot.npz'))
     co = summ['coordination']
-    row = {'case': key, 'kind': kind, 'n_grains': snap.n_grains, 'phi': summ['packing_fraction'],
+    row = {'case': key, 'kind': kind, 'sphere_mode': res.sphereMode, 'n_grains': snap.n_grains, 'phi': summ['packing_fraction'],
            'void_ratio': summ['void_ratio'], 'Z': co['Z'], 'Z_all': co['Z_all'], 'rattlers': co['rattler_fraction'],
            'S_orientation': summ['orientation']['S'], 'height_m': res.layers[-1]['height'] if res.layers else None,
            'steps': res.steps, 'dt_s': res.timings['dt'], 'at_rest': res.atRest,
@@ -195,7 +198,8 @@ def run_workers(tasks, args):
             if os.path.exists(os.path.join(d, 'row.json')):
                 os.remove(os.path.join(d, 'row.json'))        # no stale numbers from an earlier run
             cmd = [sys.executable, os.path.abspath(__file__), '--worker', '--out', args.out, '--cases', key,
-                   '--scale', repr(args.scale), '--seed', str(args.seed)] + (['--spheres'] if spheres else [])
+                   '--scale', repr(args.scale), '--seed', str(args.seed), '--sphere-mode', args.sphere_mode] + \
+                (['--spheres'] if spheres else [])
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                                     stdin=subprocess.DEVNULL)
             t = threading.Thread(target=echo, args=(proc, '%s %s' % (key, kind), os.path.join(d, 'log.txt')))
@@ -226,6 +230,8 @@ def main(argv=None):
     ap.add_argument('--cases', default='a,b')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--no-spheres', action='store_true')
+    ap.add_argument('--sphere-mode', choices=('matched', 'yade'), default='matched',
+                    help="the comparison spheres: 'matched' (default: treated as the ellipsoids are) or 'yade'")
     ap.add_argument('--jobs', type=int, default=os.cpu_count() or 1,
                     help='worker processes (default: number of CPUs); 0: run everything in this process')
     ap.add_argument('--worker', action='store_true', help=argparse.SUPPRESS)
@@ -240,13 +246,13 @@ def main(argv=None):
         ap.error('--jobs must be >= 0')
     os.makedirs(args.out, exist_ok=True)
     if args.worker:
-        row = run_case(keys[0], cs[keys[0]], args.spheres, args.out, args.seed)
+        row = run_case(keys[0], cs[keys[0]], args.spheres, args.out, args.seed, args.sphere_mode)
         return PICTURES_FAILED if row['picture_failures'] else 0
     t0 = time.time()
     # longest first: all ellipsoid runs before the (cheaper) sphere runs
     tasks = [(k, False) for k in keys] + ([] if args.no_spheres else [(k, True) for k in keys])
     if args.jobs == 0:
-        rows = [run_case(k, cs[k], sph, args.out, args.seed) for k, sph in tasks]
+        rows = [run_case(k, cs[k], sph, args.out, args.seed, args.sphere_mode) for k, sph in tasks]
         failed = ['%s %s: pictures or plots failed' % (r['case'], r['kind']) for r in rows if r['picture_failures']]
     else:
         rows, failed = run_workers(tasks, args)
@@ -255,7 +261,8 @@ def main(argv=None):
     lines = [hdr, '|' + '---|' * 10]
     for r in rows:
         lines.append('| %s | %d | %s | %.4f | %.4f | %.3f | %.3f | %d | %.1f | %.3f |'
-                     % (r['case'], r['n_grains'], r['kind'], r['phi'], r['void_ratio'], r['Z'], r['Z_all'],
+                     % (r['case'], r['n_grains'], r['kind'] + (' (%s)' % r['sphere_mode'] if r.get('sphere_mode') else ''),
+                        r['phi'], r['void_ratio'], r['Z'], r['Z_all'],
                         r['steps'], r['wall_deposit_s'], 1e3 * r['step_cost_s']))
     ratios = {}
     for key in keys:
@@ -273,6 +280,7 @@ def main(argv=None):
     meta = {'date': time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()), 'machine': platform.node(),
             'cpus': os.cpu_count(), 'OMP_NUM_THREADS': os.environ.get('OMP_NUM_THREADS'),
             'scale': args.scale, 'seed': args.seed, 'jobs': args.jobs, 'total_wall_s': total,
+            'sphere_mode': None if args.no_spheres else args.sphere_mode,
             'vibration': VIBRATION.__dict__, 'stability': STABILITY.__dict__}
     analysis.write_json({'meta': meta, 'rows': rows, 'ratios': ratios, 'failures': failed},
                         os.path.join(args.out, 'results.json'))

@@ -87,6 +87,8 @@ class DepositResult:
     steps: int = 0
     seed: int = 0
     atRest: bool = False
+    #: how the spheres were treated: 'yade' or 'matched' (``deposit``'s ``spheres``); None for ellipsoids
+    sphereMode: Optional[str] = None
 
     @property
     def familyOf(self):
@@ -97,7 +99,7 @@ class DepositResult:
         return scene.snapshot_from_scene(O, container=self.container.info(), families=self.familyOf)
 
     def info(self):
-        return {'spheres': self.spheres, 'seed': self.seed, 'steps': self.steps, 'atRest': self.atRest,
+        return {'spheres': self.spheres, 'sphereMode': self.sphereMode, 'seed': self.seed, 'steps': self.steps, 'atRest': self.atRest,
                 'n_grains': {k: len(v) for k, v in self.bodiesByFamily.items()},
                 'timings': self.timings, 'layers': self.layers, 'container': self.container.info(),
                 'mixture': self.mixture.describe()}
@@ -410,4 +412,5 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                          containerIds=st.containerIds, container=container, mixture=mixture, spheres=bool(spheres),
                          layers=st.layers, timings={'layers': st.elapsed, 'final': t_final,
                                                     'total': time.time() - t_start, 'dt': O.dt, 'steps': st.steps},
-                         steps=st.steps, seed=int(seed), atRest=ok)
+                         steps=st.steps, seed=int(seed), atRest=ok,
+                         sphereMode=run.sphereMode if spheres else None)

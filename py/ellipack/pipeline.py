@@ -13,7 +13,7 @@ from . import analysis, scene
 from .deposit import DepositResult, deposit
 from .snapshot import Snapshot
 
-__all__ = ['Packing', 'depositAndAnalyse', 'stepCost']
+__all__ = ['Packing', 'depositAndAnalyse', 'stepCost', 'sphereMode', 'COMPARISON_SPHERES']
 
 
 @dataclass
@@ -40,15 +40,35 @@ def stepCost(O, n=1000, repeats=3):
     return float(np.median(ts))
 
 
+#: how the comparison spheres of the pipeline and the studies are treated when asked for
+#: with ``spheres=True``: 'matched' (integrated, damped and loaded as the ellipsoids, so that
+#: the comparison differs only in shape; doc/validation.md §1); 'yade' must be asked for
+COMPARISON_SPHERES = 'matched'
+
+
+def sphereMode(spheres):
+    """``deposit``'s ``spheres`` for a comparison run: False (ellipsoids), True →
+    :data:`COMPARISON_SPHERES` ('matched'), or 'matched' / 'yade' as given."""
+    if spheres in ('matched', 'yade'):
+        return spheres
+    if isinstance(spheres, (bool, int, np.integer)) and spheres in (0, 1):
+        return COMPARISON_SPHERES if spheres else False
+    raise ValueError("spheres must be False, True (= %r), 'matched' or 'yade', got %r" % (COMPARISON_SPHERES, spheres))
+
+
 def depositAndAnalyse(mixture, container, targetHeight, layerThickness, seed=0, spheres=False, vibration=None,
                       stability=None, progress=print, O=None, arrays=True, measureStepCost=False, **kw):
     """:func:`ellipack.deposit.deposit` (``kw`` goes there), then, if
     ``measureStepCost``, :func:`stepCost` of the packing at rest (before anything else
     runs in the process; vibration off), then the summary of its snapshot (``arrays``:
-    also g(r), contact-number distribution, profile). Returns a :class:`Packing`."""
+    also g(r), contact-number distribution, profile). Returns a :class:`Packing`.
+
+    :param spheres: False: ellipsoids; True or 'matched': the comparison spheres, treated
+        as the ellipsoids are (:data:`COMPARISON_SPHERES`); 'yade': plain YADE spheres
+        (YADE's sphere integration and damping). Recorded as ``summary['deposit']['sphereMode']``."""
     O = O or scene.wrapper.Omega()
     t0 = time.time()
-    res = deposit(mixture, container, targetHeight, layerThickness, seed=seed, spheres=spheres if spheres in ('yade', 'matched') else bool(spheres),
+    res = deposit(mixture, container, targetHeight, layerThickness, seed=seed, spheres=sphereMode(spheres),
                   vibration=vibration, stability=stability, progress=progress, O=O, **kw)
     wall = time.time() - t0
     cost = stepCost(O) if measureStepCost else None

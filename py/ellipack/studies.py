@@ -9,7 +9,7 @@ import os
 
 from . import scene
 from .files import collect, write_json
-from .pipeline import depositAndAnalyse
+from .pipeline import depositAndAnalyse, sphereMode
 
 __all__ = ['run_job', 'collect', 'job_id']
 
@@ -27,15 +27,20 @@ def job_id(O=None, default='interactive'):
 def run_job(study, params, mixture, container, targetHeight, layerThickness, outdir, seed=1,
             spheres=False, vibration=None, stability=None, O=None, **kw):
     """Deposit and analyse (:func:`ellipack.pipeline.depositAndAnalyse`), write
-    ``<outdir>/<study>/<id>.json``; return the row (dict)."""
+    ``<outdir>/<study>/<id>.json``; return the row (dict).
+
+    :param spheres: False: ellipsoids; True or 'matched': spheres treated as the ellipsoids
+        are (the default for comparisons); 'yade': plain YADE spheres. The row's
+        ``sphere_mode`` says which ('matched', 'yade'; None for ellipsoids)."""
     O = O or scene.wrapper.Omega()
     jid = job_id(O)
-    pk = depositAndAnalyse(mixture, container, targetHeight, layerThickness, seed=seed, spheres=spheres,
+    mode = sphereMode(spheres)
+    pk = depositAndAnalyse(mixture, container, targetHeight, layerThickness, seed=seed, spheres=mode,
                            vibration=vibration, stability=stability, O=O, arrays=False,
                            progress=lambda s: print('[%s] %s' % (jid, s), flush=True), **kw)
     summ, co = pk.summary, pk.summary['coordination']
     row = dict(params)
-    row.update({'study': study, 'id': jid, 'kind': 'sphere' if spheres else 'ellipsoid',
+    row.update({'study': study, 'id': jid, 'kind': 'sphere' if mode else 'ellipsoid', 'sphere_mode': mode or None,
                 'aspect_ratio': summ['aspect_ratio_mean'], 'phi': summ['packing_fraction'],
                 'void_ratio': summ['void_ratio'], 'Z': co['Z'], 'Z_all': co['Z_all'],
                 'rattler_fraction': co['rattler_fraction'], 'S': summ['orientation']['S'],

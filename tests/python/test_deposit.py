@@ -106,10 +106,11 @@ def test_vibrated_deposit_at_rest_in_container(O):
 
 
 def test_spheres_are_volume_equivalent(O):
-    run_tiny(O)
+    assert run_tiny(O).sphereMode is None
     ve = sorted(b.state.mass for b in O.bodies if b.dynamic)
     e_shapes = {b.shape.__class__.__name__ for b in O.bodies if b.dynamic}
-    run_tiny(O, spheres=True)
+    res = run_tiny(O, spheres=True)
+    assert res.sphereMode == 'yade'             # deposit's own True: plain YADE spheres
     vs = sorted(b.state.mass for b in O.bodies if b.dynamic)
     s_shapes = {b.shape.__class__.__name__ for b in O.bodies if b.dynamic}
     assert e_shapes == {'Ellipsoid'} and s_shapes == {'Sphere'}

@@ -71,5 +71,19 @@ def test_deposit_matched_spheres_and_hooks(O):
     assert g['Ig2_Sphere_Sphere_ScGeom'].avoidGranularRatcheting is False
     assert O.dt == 2e-6
     assert len(calls) >= 2                  # the layer and the final relaxation
+    assert res.sphereMode == 'matched' and res.info()['sphereMode'] == 'matched'   # recorded in the result JSON
     with pytest.raises(ValueError, match="'matched'"):
         deposit(mix, Box((0, 0, 0), (0.01, 0.01, 0.03)), 0.004, 0.0045, spheres='plain', O=O)
+
+
+def test_comparison_spheres_default_to_matched():
+    """The pipeline and the studies (main job, yade-batch studies) compare ellipsoids with
+    'matched' spheres unless 'yade' is asked for; bad values are refused."""
+    from ellipack.pipeline import COMPARISON_SPHERES, sphereMode
+    assert COMPARISON_SPHERES == 'matched'
+    assert sphereMode(True) == 'matched' and sphereMode(1) == 'matched'
+    assert sphereMode(False) is False and sphereMode(0) is False
+    assert sphereMode('yade') == 'yade' and sphereMode('matched') == 'matched'
+    for bad in ('plain', 2, None, 0.5):
+        with pytest.raises(ValueError, match='spheres must be'):
+            sphereMode(bad)
