@@ -1,10 +1,12 @@
 """Extreme grains in a scene, run to rest: 1:20 needles, 20:1 discs, and a two-size
 mixture of size ratio 10 (volume ratio 1000), each deposited with the default protocol of
 ``deposit`` (FrictMat E = 2 MPa, μ = 0.5, damping 0.3, dt = 0.3 × criticalTimeStep, no
-vibration). Checks, reported per case (issue 10): grains escaped from the box (0), NaN in
+vibration) except where ``PROTOCOL`` says (contact law, Young modulus; the reasons are
+given there). Checks, reported per case (issue 10): grains escaped from the box (0), NaN in
 any position, velocity or orientation (0), the largest overlap (penetration depth of a real
 interaction) over the smallest semi-axis in the scene (< 5 %), and the contact solver's
-counters summed over the whole deposition (solves, not converged, degenerate).
+counters summed over the whole deposition (solves, not converged, degenerate). The largest
+overlap during the run (sampled every 1000 steps) is reported beside the one at rest.
 
   nice /usr/bin/python3 scripts/study_extremes.py --case needles [--seed 1] [--out out/extremes]
   /usr/bin/python3 scripts/study_extremes.py --table [--out out/extremes]
@@ -12,7 +14,7 @@ counters summed over the whole deposition (solves, not converged, degenerate).
 Sizes (one layer each, ``targetHeight`` < the layer thickness, so that the grain count stays
 small; the box is wider than the longest grain):
 
-* ``needles``: Prolate(20), d = 2 mm (length 14.7 mm, thickness 0.74 mm), box 17 × 17 mm;
+* ``needles``: Prolate(20), d = 2 mm (length 14.7 mm, thickness 0.74 mm), box 30 × 30 mm;
 * ``discs``: Oblate(20), d = 3 mm (diameter 8.1 mm, thickness 0.41 mm), box 33 × 33 mm;
 * ``sizes10``: prolate 1.5 grains of d = 1 mm (15 % of the volume) and d = 10 mm (85 %),
   box 26 × 26 mm.
@@ -36,11 +38,40 @@ def _cpu():
     return r.ru_utime + r.ru_stime
 
 
+#: each case's protocol where it differs from ``deposit``'s defaults, and why (doc/validation.md,
+#: Extremes): ``law`` of ``ellipack.engines``, ``young`` [Pa] of grains and walls
+PROTOCOL = {
+    # linear law, E = 20 MPa: a static overlap F / kn with kn = E c on a face (c the
+    # half-thickness: the support distance), so δ/c = F / (E c²); the deepest contact, a disc
+    # on the floor under ~70 disc weights, was 5.8 % of c at 10 MPa. law='hertz' (stiffness
+    # from the curvature: faces a²/c, 6.9 × E c at δ = 0.1 c) makes the faces stiff but the
+    # rim, of curvature radius c²/a = a/400, 100 × softer than E a: at 10 MPa rim-on-rim
+    # contacts reached 5.9 % at half the grain count (doc/validation.md, Extremes)
+    'discs': {'law': 'frict', 'young': 2e7},
+    # linear law, E = 20 MPa: impacts of crossing needles (kn = E c, c the short semi-axis)
+    # at ~0.4 m/s give v sqrt(m*/kn) ≈ 2.7 % of c; the box is 2 × the needle length so that
+    # needles lie down instead of bridging between the walls
+    'needles': {'law': 'frict', 'young': 2e7, 'maxSteps': 400000,
+                # --law viscoelastic: YADE's ViscElMat, tc and en set kn and cn per pair of
+                # masses; mR (mRtype 1): torque -mR |Fn| (ω1 - ω2) at each contact (measured in
+                # YADE 2023.02a: proportional to the relative spin, i.e. viscous), which damps
+                # the rolling and spinning that no force of the linear law opposes; dt = 0.02 tc.
+                # Explicit stability: mR |Fn| dt / I < 2 with I = 0.4 m c² about a needle's axis
+                # (6e-13 kg m²) and |Fn| up to ~0.2 N in impacts: mR = 5e-5 blew up, 1e-6 has 5 ×
+                'tc': 5e-5, 'en': 0.5, 'mR': 1e-6, 'dtFraction': 0.02},
+    # a 10 mm grain weighs 1000 small ones, and a small grain on the floor under big ones
+    # has kn = E h_small: δ / s_min = F / (E s_min²) grows as (D/d)² against a monosized
+    # pack. At 5 MPa a small grain under ~4.5 big-grain weights sat at 6.4 % (stopped run,
+    # doc/results/extremes/sizes10_E5MPa_stopped.log); 20 MPa gives 1.6 % for that load
+    'sizes10': {'law': 'frict', 'young': 2e7},
+}
+
+
 def case(name):
     from ellipack.deposit import Box, Family, Fixed, Mixture, Oblate, Prolate
     if name == 'needles':
         mix = Mixture([Family('needle20', 1.0, Fixed(2 * mm), Prolate(20))])
-        side, frac = 17 * mm, 0.4
+        side, frac = 30 * mm, 0.13          # 2 × the needle length; ~250 needles as in a 17 mm box at 0.4
     elif name == 'discs':
         mix = Mixture([Family('disc20', 1.0, Fixed(3 * mm), Oblate(20))])
         side, frac = 33 * mm, 0.8
@@ -53,6 +84,24 @@ def case(name):
     R = mix.boundingRadius()
     layer = 2.05 * R
     return mix, Box((0, 0, 0), (side, side, 6 * layer)), frac * layer, layer
+
+
+class OverlapMonitor:
+    """Largest penetration depth over the real interactions, sampled every ``every`` steps
+    by a PyRunner during the whole deposition (transient overlaps: impacts), with the step."""
+
+    def __init__(self):
+        self.max, self.step = 0., -1
+
+    def __call__(self):
+        from yade.wrapper import Omega
+        O = Omega()
+        for i in O.interactions:
+            if i.isReal and i.geom.penetrationDepth > self.max:
+                self.max, self.step = float(i.geom.penetrationDepth), int(O.iter)
+
+
+MONITOR = OverlapMonitor()
 
 
 def diag():
@@ -73,6 +122,13 @@ def diag():
             deep = i
     msg = 'DIAG step %d KE %.3g unb %.3g vmax %.3g (#%d)' % (O.iter, utils.kineticEnergy(), utils.unbalancedForce(),
                                                            vmax, imax)
+    if imax >= 0:                       # the fastest grain: contacts, spin, spin along its long axis
+        b = O.bodies[imax]
+        nc = sum(1 for i in b.intrs() if i.isReal)
+        w = np.array(b.state.angVel)
+        if hasattr(b.shape, 'semiAxes'):
+            u = np.array(b.state.ori.toRotationMatrix())[:, int(np.argmax(np.array(b.shape.semiAxes)))]
+            msg += ' [%d contacts, spin %.3g rad/s, |spin.u| %.3g, u_z %.3f]' % (nc, np.linalg.norm(w), abs(w @ u), u[2])
     if deep is not None:
         b1, b2 = O.bodies[deep.id1], O.bodies[deep.id2]
         parts = []
@@ -91,7 +147,7 @@ def diag():
     print(msg, flush=True)
 
 
-def run(name, seed, out, diag_every=0, scale=1.0, young=None):
+def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_every=1000):
     import numpy as np
     import ellipack
     from ellipack.deposit import deposit
@@ -99,12 +155,28 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None):
     O = Omega()
     mix, box, target, layer = case(name)
     target *= scale
-    wallMaterial = None
-    if young:
-        from ellipack.deposit import Family, Mixture, grainMaterial
+    proto = PROTOCOL[name]
+    young = proto['young'] if young is None else (young or None)
+    law = proto['law'] if law is None else law
+    wallMaterial, timeStep, visc = None, None, None
+    from ellipack.deposit import DEFAULT_DENSITY, DEFAULT_FRICTION, Family, Mixture, grainMaterial
+    if law == 'viscoelastic':
+        # YADE's ViscElMat: contact time tc and restitution en set kn, cn per pair of masses;
+        # mR (mRtype 1) resists the relative rotation at each contact
+        from yade.wrapper import ViscElMat
+        visc = {k: proto[k] for k in ('tc', 'en', 'mR', 'dtFraction')}
+
+        def vmat(label=''):
+            return ViscElMat(tc=visc['tc'], en=visc['en'], et=1.0, mR=visc['mR'], mRtype=1, density=DEFAULT_DENSITY,
+                             frictionAngle=math.atan(DEFAULT_FRICTION), label=label)
+        mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=vmat()) for f in mix.families])
+        wallMaterial, timeStep, young = vmat('walls'), visc['dtFraction'] * visc['tc'], None
+    elif young:
         mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=grainMaterial(young=young))
                        for f in mix.families])
         wallMaterial = grainMaterial(young=young, label='walls')
+    import study_extremes               # the module the PyRunners import (this file may run as __main__)
+    monitor = study_extremes.MONITOR = OverlapMonitor()
     counters = {'nSolves': 0, 'nNotConverged': 0, 'nDegenerate': 0, 'nIterations': 0}
     current = []                        # the Ig2 functors in use (their counters are read when replaced)
 
@@ -120,12 +192,17 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None):
         for e in eng:
             if type(e).__name__ == 'InteractionLoop':
                 current.extend(f for f in e.geomDispatcher.functors if hasattr(f, 'nSolves'))
+        from yade.wrapper import PyRunner
+        runners = [PyRunner(iterPeriod=monitor_every, command='import study_extremes; study_extremes.MONITOR()')]
         if diag_every:
-            from yade.wrapper import PyRunner
-            O_.engines = list(eng[:-1]) + [PyRunner(iterPeriod=diag_every,
-                                                    command='import study_extremes; study_extremes.diag()'), eng[-1]]
+            runners.append(PyRunner(iterPeriod=diag_every, command='import study_extremes; study_extremes.diag()'))
+        O_.engines = list(eng[:-1]) + runners + [eng[-1]]
     t0 = time.time()
-    res = deposit(mix, box, target, layer, seed=seed, O=O, wallMaterial=wallMaterial, onEngines=hook, progress=lambda s: print('[%s] %s' % (name, s), flush=True))
+    from ellipack.deposit import Stability
+    stability = Stability(maxSteps=proto.get('maxSteps', Stability().maxSteps))
+    res = deposit(mix, box, target, layer, seed=seed, O=O, wallMaterial=wallMaterial, onEngines=hook, stability=stability,
+                  engineOptions={'law': law}, timeStep=timeStep,
+                  progress=lambda s: print('[%s] %s' % (name, s), flush=True))
     harvest()
     wall = time.time() - t0
     ids = [i for v in res.bodiesByFamily.values() for i in v]
@@ -144,7 +221,12 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None):
            'max_overlap_m': max(pen, default=0.), 'smallest_semi_axis_m': smallest,
            'max_overlap_over_smallest_semi_axis': max(pen, default=0.) / smallest,
            'at_rest': res.atRest, 'steps': res.steps, 'dt': O.dt, 'wall_s': wall, 'cpu_s': _cpu(), 'counters': counters,
-           'young': young, 'mixture': mix.describe(), 'box': box.info(), 'targetHeight': target, 'layerThickness': layer}
+           'max_overlap_during_run_m': monitor.max, 'max_overlap_during_run_step': monitor.step,
+           'max_overlap_during_run_over_smallest_semi_axis': monitor.max / smallest,
+           'overlap_sampled_every': monitor_every, 'maxSteps_per_stage': stability.maxSteps, 'law': law, 'viscoelastic': visc,
+           'young': None if visc else (young or ellipack.deposit.DEFAULT_YOUNG),
+           'scale': scale, 'mixture': mix.describe(), 'box': box.info(), 'targetHeight': target,
+           'layerThickness': layer}
     snap = res.snapshot(O)
     from ellipack import analysis
     try:
@@ -160,20 +242,92 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None):
     with open(os.path.join(out, '%s_s%d.json' % (name, seed)), 'w') as fh:
         json.dump(row, fh, indent=1)
     print(json.dumps({k: row[k] for k in ('case', 'n_grains', 'escaped', 'nan', 'max_overlap_over_smallest_semi_axis',
-                                          'at_rest', 'steps', 'wall_s', 'counters')}), flush=True)
+                                          'max_overlap_during_run_over_smallest_semi_axis', 'at_rest', 'steps', 'dt',
+                                          'wall_s', 'cpu_s', 'counters')}), flush=True)
+    return row
+
+
+def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000):
+    """Continue the saved final scene of a run that ended not at rest (``--resume N``): the
+    same engines (from the file) for at most ``max_steps`` more steps until the final rest
+    criterion holds (``ellipack.protocol.settle``, final=True), then the same checks; the
+    JSON is updated (steps, at_rest, counters and overlaps over both parts, ``resumed``)."""
+    import ellipack
+    from ellipack import analysis, scene
+    from ellipack.deposit import Box, Stability
+    from ellipack.protocol import settle
+    from yade.wrapper import Omega, PyRunner
+    import study_extremes
+    O = Omega()
+    base = os.path.join(out, '%s_s%d' % (name, seed))
+    with open(base + '.json') as fh:
+        row = json.load(fh)
+    O.load(base + '.yade.gz')
+    box = Box(tuple(row['box']['lo']), tuple(row['box']['hi']))
+    ids = [b.id for b in O.bodies if b is not None and b.dynamic and hasattr(b.shape, 'semiAxes')]
+    monitor = study_extremes.MONITOR = OverlapMonitor()
+    runners = [PyRunner(iterPeriod=monitor_every, command='import study_extremes; study_extremes.MONITOR()')]
+    if diag_every:
+        runners.append(PyRunner(iterPeriod=diag_every, command='import study_extremes; study_extremes.diag()'))
+    O.engines = list(O.engines[:-1]) + runners + [O.engines[-1]]
+    loop = [e for e in O.engines if type(e).__name__ == 'InteractionLoop'][0]
+    fs = [f for f in loop.geomDispatcher.functors if hasattr(f, 'nSolves')]
+    before = {k: sum(int(getattr(f, k)) for f in fs) for k in row['counters']}
+    t0 = time.time()
+    n, ok = settle(O, Stability(maxSteps=max_steps), ids, None, final=True, say=print)
+    after = {k: sum(int(getattr(f, k)) for f in fs) for k in row['counters']}
+    smallest = row['smallest_semi_axis_m']
+    nan = escaped = 0
+    for i in ids:
+        st = O.bodies[i].state
+        vals = list(st.pos) + list(st.vel) + list(st.angVel) + [st.ori[k] for k in range(4)]
+        if not all(math.isfinite(v) for v in vals):
+            nan += 1
+        elif not box.contains(st.pos, tol=0.):
+            escaped += 1
+    pen = max([float(i.geom.penetrationDepth) for i in O.interactions if i.isReal], default=0.)
+    row['resumed'] = {'steps': n, 'from_steps': row['steps'], 'at_rest_before': row['at_rest'],
+                      'wall_s': time.time() - t0, 'cpu_s': _cpu()}
+    for k in row['counters']:
+        row['counters'][k] += after[k] - before[k]
+    if monitor.max > row['max_overlap_during_run_m']:
+        row['max_overlap_during_run_m'], row['max_overlap_during_run_step'] = monitor.max, monitor.step
+        row['max_overlap_during_run_over_smallest_semi_axis'] = monitor.max / smallest
+    row.update(steps=row['steps'] + n, at_rest=ok, escaped=escaped, nan=nan, max_overlap_m=pen,
+               max_overlap_over_smallest_semi_axis=pen / smallest, cpu_s=row['cpu_s'] + _cpu())
+    labels = sorted({O.bodies[i].mat.label for i in ids})
+    snap = scene.snapshot_from_scene(O, container=box.info(), families={i: labels.index(O.bodies[i].mat.label)
+                                                                        for i in ids})
+    try:
+        row['phi'] = analysis.packing_fraction(snap)
+    except ValueError as e:
+        row['phi'], row['phi_note'] = None, str(e)
+    O.engines = [e for e in O.engines if type(e).__name__ != 'PyRunner']
+    O.save(base + '.yade.gz')
+    with open(base + '.json', 'w') as fh:
+        json.dump(row, fh, indent=1)
+    print(json.dumps({k: row[k] for k in ('case', 'n_grains', 'escaped', 'nan', 'max_overlap_over_smallest_semi_axis',
+                                          'max_overlap_during_run_over_smallest_semi_axis', 'at_rest', 'steps',
+                                          'counters', 'resumed')}), flush=True)
     return row
 
 
 def table(out):
-    rows = [json.load(open(p)) for p in sorted(glob.glob(os.path.join(out, '*.json')))]
-    lines = ['| case | seed | grains | escaped | NaN | max overlap / smallest semi-axis | at rest | steps | '
-             'solves | not converged | degenerate | wall [s] |', '|---|---|---|---|---|---|---|---|---|---|---|---|']
+    paths = sorted(glob.glob(os.path.join(out, '*.json')))
+    rows = [dict(json.load(open(p)), file=os.path.basename(p)) for p in paths]
+    lines = ['| file | case | seed | law | E [MPa] | box [mm] | grains | escaped | NaN | max overlap / smallest semi-axis: at rest '
+             '(during the run) | at rest | steps | dt [s] | solves | not converged | degenerate | CPU [s] |',
+             '|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|']
     for r in rows:
         c = r['counters']
-        lines.append('| %s | %d | %d | %d | %d | %.4f | %s | %d | %d | %d | %d | %.0f |'
-                     % (r['case'], r['seed'], r['n_grains'], r['escaped'], r['nan'],
-                        r['max_overlap_over_smallest_semi_axis'], r['at_rest'], r['steps'], c['nSolves'],
-                        c['nNotConverged'], c['nDegenerate'], r['wall_s']))
+        during = r.get('max_overlap_during_run_over_smallest_semi_axis')
+        lines.append('| %s | %s%s | %d | %s | %g | %.0f | %d | %d | %d | %.4f (%s) | %s | %d | %.3g | %d | %d | %d | %s |'
+                     % (r['file'], r['case'], '' if r.get('scale', 1) == 1 else ' ×%g' % r['scale'], r['seed'],
+                        r.get('law', 'frict'), (r.get('young') or 2e6) / 1e6 if not r.get('viscoelastic') else float('nan'),
+                        1e3 * (r['box']['hi'][0] - r['box']['lo'][0]), r['n_grains'], r['escaped'], r['nan'],
+                        r['max_overlap_over_smallest_semi_axis'], '-' if during is None else '%.4f' % during,
+                        r['at_rest'], r['steps'], r['dt'], c['nSolves'], c['nNotConverged'], c['nDegenerate'],
+                        '%.0f' % r['cpu_s'] if r.get('cpu_s') else '-'))
     return '\n'.join(lines)
 
 
@@ -186,9 +340,15 @@ if __name__ == '__main__':
     ap.add_argument('--diag', type=int, default=0, help='print the settling state every N steps')
     ap.add_argument('--scale', type=float, default=1.0, help='multiply the grain count')
     ap.add_argument('--young', type=float, default=None, help='Young modulus of grains and walls [Pa] '
-                    '(default: deposit\'s FrictMat, 2 MPa)')
+                    '(default: the case\'s PROTOCOL; 0: deposit\'s FrictMat, 2 MPa)')
+    ap.add_argument('--law', choices=('frict', 'hertz', 'viscoelastic'), default=None,
+                    help='contact law (default: the case\'s PROTOCOL; viscoelastic takes tc, en, mR, dtFraction from it)')
+    ap.add_argument('--resume', type=int, default=0, metavar='N',
+                    help='continue the saved final scene of --case (not at rest) for at most N more steps')
     a = ap.parse_args()
-    if a.case:
-        run(a.case, a.seed, a.out, a.diag, a.scale, a.young)
+    if a.case and a.resume:
+        resume(a.case, a.seed, a.out, a.resume, a.diag)
+    elif a.case:
+        run(a.case, a.seed, a.out, a.diag, a.scale, a.young, a.law)
     if a.table or not a.case:
         print(table(a.out))
