@@ -1,4 +1,6 @@
-"""LIGGGHTS reference runs: input decks, the runner and the dump reader.
+"""LIGGGHTS reference runs: input decks and the runner (the clumps are in
+:mod:`ellipack.multisphere`, the dump reader in :mod:`ellipack.liggghts_dump`; both
+re-exported here).
 
 For reference comparisons only (the project's brief): the same layered deposition as
 :func:`ellipack.deposit.deposit` is run by LIGGGHTS 3.8.0 (Debian package ``liggghts``,
@@ -29,7 +31,7 @@ import re
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import List, Optional, Sequence
 
 import numpy as np
@@ -126,125 +128,10 @@ def _reduced(m1, m2):
     return 0.5 * m1 if m2 is None else m1 * m2 / (m1 + m2)
 
 
-# --------------------------------------------------------------------------- clumps
-def spheroid_clump(polar: float, equatorial: float, spacing: float = 0.75):
-    """Overlapping spheres approximating the spheroid with semi-axes (polar, eq, eq),
-    symmetry axis x. Returns (centres (n, 3), radii (n,)), before volume scaling.
-
-    Prolate (polar > equatorial): spheres on the axis at x_i, radius the cross-section
-    radius e sqrt(1 − x²/p²); the end spheres reach the tips (x + r(x) = p), spacing
-    ``spacing`` × the end radius, so that the clump is exactly as long and as wide as
-    the spheroid. Oblate: a central sphere of radius p (the thickness) and rings in the
-    equatorial plane, radius p sqrt(1 − ρ²/e²) at ring radius ρ, the outer ring reaching
-    the rim (ρ + r(ρ) = e). A sphere: one sphere."""
-    p, e = float(polar), float(equatorial)
-    if not (p > 0 and e > 0):
-        raise ValueError('semi-axes must be > 0, got %r, %r' % (polar, equatorial))
-    if abs(p - e) <= 1e-9 * max(p, e):
-        return np.zeros((1, 3)), np.array([p])
-    if p > e:
-        prof = lambda x: e * math.sqrt(max(0., 1 - (x / p) ** 2))
-        X = _solve(lambda x: x + prof(x) - p, 0., p)
-        rend = prof(X)
-        k = max(1, int(math.ceil(X / (spacing * rend))))
-        xs = np.linspace(-X, X, 2 * k + 1)
-        c = np.zeros((len(xs), 3))
-        c[:, 0] = xs
-        return c, np.array([prof(x) for x in xs])
-    prof = lambda r: p * math.sqrt(max(0., 1 - (r / e) ** 2))
-    P = _solve(lambda r: r + prof(r) - e, 0., e)
-    rend = prof(P)
-    nr = max(1, int(math.ceil(P / (spacing * rend))))
-    cs, rs = [np.zeros(3)], [p]
-    for j in range(1, nr + 1):
-        rho = P * j / nr
-        n = max(3, int(math.ceil(2 * math.pi * rho / (spacing * prof(rho)))))
-        for t in range(n):
-            a = 2 * math.pi * (t + 0.5 * (j % 2)) / n
-            cs.append(np.array([0., rho * math.cos(a), rho * math.sin(a)]))
-            rs.append(prof(rho))
-    return np.array(cs), np.array(rs)
-
-
-def _solve(f, lo, hi, it=200):
-    """Root of f on [lo, hi] by bisection (f(lo) < 0 < f(hi) expected)."""
-    flo = f(lo)
-    for _ in range(it):
-        mid = 0.5 * (lo + hi)
-        fm = f(mid)
-        if (fm < 0) == (flo < 0):
-            lo, flo = mid, fm
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
-
-
-def clump_volume(centers, radii, n: int = 160):
-    """Volume of a union of spheres [same units³]: exact for one sphere or spheres on one
-    axis (integral of the largest cross-section), else a midpoint grid of n³ cells over the
-    bounding box (relative error ~ 1e-3 at n = 160)."""
-    c, r = np.asarray(centers, float).reshape(-1, 3), np.asarray(radii, float).reshape(-1)
-    if len(r) == 1:
-        return 4. / 3. * math.pi * r[0] ** 3
-    if np.allclose(c[:, 1:], 0):
-        x0, x1 = (c[:, 0] - r).min(), (c[:, 0] + r).max()
-        xg, w = np.polynomial.legendre.leggauss(64)
-        # piecewise Gauss between breakpoints (sphere ends and pairwise intersections)
-        bps = set(np.concatenate([c[:, 0] - r, c[:, 0] + r]).tolist())
-        for i in range(len(r)):
-            for j in range(i + 1, len(r)):
-                d = c[j, 0] - c[i, 0]
-                if d != 0:
-                    bps.add(c[i, 0] + (d * d + r[i] ** 2 - r[j] ** 2) / (2 * d))
-        bps = np.array(sorted(b for b in bps if x0 <= b <= x1))
-        vol = 0.
-        for a, b in zip(bps[:-1], bps[1:]):
-            x = 0.5 * (b - a) * xg + 0.5 * (a + b)
-            a2 = np.max(r[None, :] ** 2 - (x[:, None] - c[None, :, 0]) ** 2, axis=1).clip(0)
-            vol += 0.5 * (b - a) * np.sum(w * math.pi * a2)
-        return float(vol)
-    lo, hi = (c - r[:, None]).min(axis=0), (c + r[:, None]).max(axis=0)
-    h = (hi - lo) / n
-    inside = 0
-    g = [lo[k] + h[k] * (np.arange(n) + 0.5) for k in range(3)]
-    Y, Z = np.meshgrid(g[1], g[2], indexing='ij')
-    for x in g[0]:
-        hit = np.zeros(Y.shape, bool)
-        for ci, ri in zip(c, r):
-            hit |= (x - ci[0]) ** 2 + (Y - ci[1]) ** 2 + (Z - ci[2]) ** 2 <= ri * ri
-        inside += int(hit.sum())
-    return float(inside * np.prod(h))
-
-
-@dataclass
-class Clump:
-    """Spheres (centres, radii [m], body frame, symmetry axis x) of a spheroid's clump,
-    scaled to hold the spheroid's volume, with the accuracy of the approximation."""
-    centers: np.ndarray
-    radii: np.ndarray
-    semi_axes: tuple
-    volume_ratio: float        # clump volume / spheroid volume (after scaling)
-    aspect_ratio: float        # clump length along the axis / width across it
-    target_aspect_ratio: float
-
-    @property
-    def bounding_radius(self):
-        return float(np.max(np.linalg.norm(self.centers, axis=1) + self.radii))
-
-
-def fit_clump(semi_axes, spacing: float = 0.75) -> Clump:
-    """:func:`spheroid_clump` scaled uniformly so that its volume equals the spheroid's
-    (aspect ratio unchanged). ``semi_axes`` = (polar, eq, eq) (a spheroid, axis x)."""
-    s = tuple(float(v) for v in semi_axes)
-    if abs(s[1] - s[2]) > 1e-9 * max(s):
-        raise ValueError('fit_clump needs a spheroid with its symmetry axis along x: semi-axes (p, e, e), '
-                         'got %r' % (s,))
-    c, r = spheroid_clump(s[0], s[1], spacing)
-    v_ell = 4. / 3. * math.pi * s[0] * s[1] * s[2]
-    k = (v_ell / clump_volume(c, r)) ** (1. / 3.)
-    c, r = c * k, r * k
-    ext = np.array([(np.abs(c[:, a]) + r).max() for a in range(3)])
-    return Clump(c, r, s, clump_volume(c, r) / v_ell, float(ext[0] / ext[1]), s[0] / s[1])
+# the clump approximation and the dump reader live in their own modules; their names
+# stay importable from here
+from .multisphere import Clump, clump_volume, fit_clump, spheroid_clump  # noqa: E402,F401
+from .liggghts_dump import read_dump, snapshot_from_dump  # noqa: E402,F401
 
 
 # --------------------------------------------------------------------------- layers, decks
@@ -502,116 +389,3 @@ def run_deck(deck, binary='liggghts', timeout=None, tail=40):
     return {'wall_s': wall, 'cpu_s': cpu, 'loop_s': loop_time, 'steps': steps, 'atom_steps': atom_steps,
             'stable_stages': stable, 'unstable_stages': unstable, 'at_rest': 'final' in stable,
             'dump': dump, 'log': log}
-
-
-def read_dump(path):
-    """The last snapshot of a LIGGGHTS ``dump custom`` text file: dict of column name ->
-    array (sorted by atom id), plus ``'box'`` ((3, 2) bounds) and ``'step'``."""
-    with open(path) as fh:
-        lines = fh.read().splitlines()
-    starts = [i for i, l in enumerate(lines) if l.startswith('ITEM: TIMESTEP')]
-    if not starts:
-        raise ValueError('%s is not a LIGGGHTS dump (no ITEM: TIMESTEP)' % path)
-    i = starts[-1]
-    step = int(lines[i + 1])
-    n = int(lines[i + 3])
-    box = np.array([[float(v) for v in lines[i + 5 + k].split()[:2]] for k in range(3)])
-    cols = lines[i + 8].split()[2:]
-    data = np.array([[float(v) for v in l.split()] for l in lines[i + 9:i + 9 + n]]).reshape(n, len(cols))
-    if len(data) != n:
-        raise ValueError('%s: truncated dump (%d of %d atoms)' % (path, len(data), n))
-    out = {c: data[:, k] for k, c in enumerate(cols)}
-    order = np.argsort(out['id'])
-    out = {c: v[order] for c, v in out.items()}
-    out['box'], out['step'] = box, step
-    return out
-
-
-def _frame_from_axis(u):
-    """Rotation matrix whose first column is the unit vector u."""
-    u = u / np.linalg.norm(u)
-    h = np.array([1., 0, 0]) if abs(u[0]) < 0.9 else np.array([0., 1, 0])
-    v = np.cross(u, h)
-    v /= np.linalg.norm(v)
-    return np.column_stack([u, v, np.cross(u, v)])
-
-
-def snapshot_from_dump(path, container: dict, kind: str = 'spheres', family_semi_axes=None, clumps=None):
-    """:class:`ellipack.analysis.Snapshot` of a LIGGGHTS final dump.
-
-    Spheres: one grain per atom (family = type − 1). Multisphere: one grain per body
-    (``mol``), represented by the spheroid it approximates (``family_semi_axes[f]``,
-    polar axis x): centre = the mean of its spheres' centres (the clumps are symmetric),
-    symmetry axis = the principal axis of the spheres' centres (the largest spread for a
-    prolate clump, the smallest for an oblate one). Contacts: pairs of grains with
-    overlapping spheres (one contact per pair of grains, normal from the first overlapping
-    pair of spheres), wall contacts where a sphere crosses a wall of the box."""
-    from scipy.spatial import cKDTree
-    from .analysis import Snapshot
-    d = read_dump(path)
-    x = np.column_stack([d['x'], d['y'], d['z']])
-    r = d['radius']
-    v = np.column_stack([d['vx'], d['vy'], d['vz']])
-    typ = d['type'].astype(int)
-    if kind == 'spheres':
-        body = np.arange(len(r))
-    elif kind == 'multisphere':
-        if 'mol' not in d:
-            raise ValueError('%s has no mol column: not a multisphere dump' % path)
-        _, body = np.unique(d['mol'].astype(np.int64), return_inverse=True)
-    else:
-        raise ValueError("kind must be 'spheres' or 'multisphere', got %r" % (kind,))
-    nb = int(body.max()) + 1 if len(body) else 0
-    fam = np.zeros(nb, np.int64)
-    fam[body] = typ - 1
-    centers = np.zeros((nb, 3))
-    np.add.at(centers, body, x)
-    counts = np.bincount(body, minlength=nb)
-    centers /= counts[:, None]
-    vel = np.zeros((nb, 3))
-    np.add.at(vel, body, v)
-    vel /= counts[:, None]
-    if kind == 'spheres':
-        semi = np.repeat(r[:, None], 3, axis=1)
-        R = np.broadcast_to(np.eye(3), (nb, 3, 3)).copy()
-    else:
-        semi = np.array([family_semi_axes[f] for f in fam], float)
-        R = np.empty((nb, 3, 3))
-        order = np.argsort(body, kind='stable')
-        bounds = np.concatenate([[0], np.cumsum(counts)])
-        for b in range(nb):
-            idx = order[bounds[b]:bounds[b + 1]]
-            s = semi[b]
-            if len(idx) < 2 or abs(s[0] - s[1]) <= 1e-9 * s.max():
-                R[b] = np.eye(3)
-                continue
-            y = x[idx] - centers[b]
-            w, vec = np.linalg.eigh(y.T @ y)
-            R[b] = _frame_from_axis(vec[:, -1] if s[0] > s[1] else vec[:, 0])
-    # contacts from overlapping spheres of different grains
-    tree = cKDTree(x)
-    pairs = tree.query_pairs(2 * float(r.max()), output_type='ndarray')
-    if len(pairs):
-        i, j = pairs[:, 0], pairs[:, 1]
-        dist = np.linalg.norm(x[j] - x[i], axis=1)
-        keep = (dist < r[i] + r[j]) & (body[i] != body[j])
-        i, j = i[keep], j[keep]
-        bi, bj = body[i], body[j]
-        swap = bi > bj
-        bi, bj = np.where(swap, bj, bi), np.where(swap, bi, bj)
-        nvec = (x[j] - x[i]) * np.where(swap, -1., 1.)[:, None]
-        key = bi * nb + bj
-        _, first = np.unique(key, return_index=True)
-        cp = np.column_stack([bi[first], bj[first]])
-        cn = nvec[first] / np.linalg.norm(nvec[first], axis=1, keepdims=True)
-        pts = 0.5 * (x[i[first]] + x[j[first]])
-    else:
-        cp, cn, pts = np.zeros((0, 2), np.int64), np.zeros((0, 3)), np.zeros((0, 3))
-    lo, hi = np.asarray(container['lo'], float), np.asarray(container['hi'], float)
-    walls = []
-    for a in range(3):
-        for plane, sign in ((lo[a], 1), (hi[a], -1)) if a < 2 else ((lo[a], 1),):
-            hit = np.unique(body[sign * (x[:, a] - plane) < r])
-            walls += hit.tolist()
-    return Snapshot(np.arange(nb), centers, semi, R, fam, vel, cp, cn, pts, dict(container), 2,
-                    np.asarray(walls, np.int64))
