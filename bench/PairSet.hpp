@@ -100,28 +100,24 @@ namespace bench {
 		return out;
 	}
 
-	/// Warm normals: the Exact solution of the previous configuration of each pair.
-	inline std::vector<Vec3d> warmNormals(const std::vector<StudyPair>& P)
+	/// The Exact normal of each pair in the configuration (e1, e2) or (e1prev, e2prev).
+	inline std::vector<Vec3d> exactNormals(const std::vector<StudyPair>& P, bool previous)
 	{
 		auto o             = ContactOptions<double>::preset(Accuracy::Exact);
 		o.separationMargin = std::numeric_limits<double>::infinity();
 		std::vector<Vec3d> w;
 		w.reserve(P.size());
-		for (const auto& p : P) w.push_back(contactEllipsoidEllipsoid(p.e1prev, p.e2prev, o).normal_W);
+		for (const auto& p : P)
+			w.push_back((previous ? contactEllipsoidEllipsoid(p.e1prev, p.e2prev, o) : contactEllipsoidEllipsoid(p.e1, p.e2, o)).normal_W);
 		return w;
 	}
 
+	/// Warm normals: the Exact solution of the previous configuration of each pair.
+	inline std::vector<Vec3d> warmNormals(const std::vector<StudyPair>& P) { return exactNormals(P, true); }
+
 	/// Normals of a pair at rest: the Exact solution of the same configuration (a settled
 	/// contact; the warm start already satisfies the tolerance: no Newton step).
-	inline std::vector<Vec3d> restNormals(const std::vector<StudyPair>& P)
-	{
-		auto o             = ContactOptions<double>::preset(Accuracy::Exact);
-		o.separationMargin = std::numeric_limits<double>::infinity();
-		std::vector<Vec3d> w;
-		w.reserve(P.size());
-		for (const auto& p : P) w.push_back(contactEllipsoidEllipsoid(p.e1, p.e2, o).normal_W);
-		return w;
-	}
+	inline std::vector<Vec3d> restNormals(const std::vector<StudyPair>& P) { return exactNormals(P, false); }
 
 } // namespace bench
 } // namespace ellipack

@@ -55,17 +55,25 @@ void BM_Contact(benchmark::State& st)
 }
 BENCHMARK(BM_Contact)->ArgNames({ "preset", "warm" })->ArgsProduct({ { 0, 1, 2 }, { 0, 1 } });
 
+// Both bodies of every pair prepared once (as an adapter would per body and time step).
+std::pair<std::vector<PreparedEllipsoid<double>>, std::vector<PreparedEllipsoid<double>>>
+preparedPairs(const std::vector<StudyPair>& P)
+{
+	std::vector<PreparedEllipsoid<double>> q1, q2;
+	for (const auto& x : P) {
+		q1.push_back(prepare(x.e1));
+		q2.push_back(prepare(x.e2));
+	}
+	return { q1, q2 };
+}
+
 // Same with the bodies prepared once (as an adapter would per body and time step).
 void BM_ContactPrepared(benchmark::State& st)
 {
 	const auto&                                p   = pool();
 	const auto                                 acc = Accuracy(st.range(0));
 	auto                                       o   = ContactOptions<double>::preset(acc);
-	std::vector<PreparedEllipsoid<double>>     q1, q2;
-	for (const auto& x : p.P) {
-		q1.push_back(prepare(x.e1));
-		q2.push_back(prepare(x.e2));
-	}
+	const auto& [q1, q2] = preparedPairs(p.P);
 	size_t k = 0;
 	for (auto _ : st) {
 		const size_t i = k++ & 1023;
@@ -81,11 +89,7 @@ void BM_ContactPreparedAtRest(benchmark::State& st)
 	const auto&                            p   = pool();
 	auto                                   o   = ContactOptions<double>::preset(Accuracy(st.range(0)));
 	const std::vector<Vec3d>               R   = restNormals(p.P);
-	std::vector<PreparedEllipsoid<double>> q1, q2;
-	for (const auto& x : p.P) {
-		q1.push_back(prepare(x.e1));
-		q2.push_back(prepare(x.e2));
-	}
+	const auto& [q1, q2] = preparedPairs(p.P);
 	size_t k = 0;
 	for (auto _ : st) {
 		const size_t i = k++ & 1023;

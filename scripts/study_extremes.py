@@ -30,6 +30,20 @@ os.environ.setdefault('OMP_NUM_THREADS', '1')
 mm = 1e-3
 
 
+def _nan_and_escaped(O, ids, box):
+    """Grains with a non-finite position, velocity, spin or orientation, and grains (finite)
+    whose centre left the box."""
+    nan = escaped = 0
+    for i in ids:
+        st = O.bodies[i].state
+        vals = list(st.pos) + list(st.vel) + list(st.angVel) + [st.ori[k] for k in range(4)]
+        if not all(math.isfinite(v) for v in vals):
+            nan += 1
+        elif not box.contains(st.pos, tol=0.):
+            escaped += 1
+    return nan, escaped
+
+
 def _cpu():
     """CPU time of this process so far [s] (user + system): a cost figure that a shared host's
     load does not inflate."""
@@ -207,15 +221,7 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
     wall = time.time() - t0
     ids = [i for v in res.bodiesByFamily.values() for i in v]
     smallest = min(min(O.bodies[i].shape.semiAxes) for i in ids)
-    nan = 0
-    escaped = 0
-    for i in ids:
-        s = O.bodies[i].state
-        vals = list(s.pos) + list(s.vel) + list(s.angVel) + [s.ori[k] for k in range(4)]
-        if not all(math.isfinite(v) for v in vals):
-            nan += 1
-        elif not box.contains(s.pos, tol=0.):
-            escaped += 1
+    nan, escaped = _nan_and_escaped(O, ids, box)
     pen = [float(i.geom.penetrationDepth) for i in O.interactions if i.isReal]
     row = {'case': name, 'seed': seed, 'n_grains': len(ids), 'escaped': escaped, 'nan': nan,
            'max_overlap_m': max(pen, default=0.), 'smallest_semi_axis_m': smallest,
@@ -277,14 +283,7 @@ def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000):
     n, ok = settle(O, Stability(maxSteps=max_steps), ids, None, final=True, say=print)
     after = {k: sum(int(getattr(f, k)) for f in fs) for k in row['counters']}
     smallest = row['smallest_semi_axis_m']
-    nan = escaped = 0
-    for i in ids:
-        st = O.bodies[i].state
-        vals = list(st.pos) + list(st.vel) + list(st.angVel) + [st.ori[k] for k in range(4)]
-        if not all(math.isfinite(v) for v in vals):
-            nan += 1
-        elif not box.contains(st.pos, tol=0.):
-            escaped += 1
+    nan, escaped = _nan_and_escaped(O, ids, box)
     pen = max([float(i.geom.penetrationDepth) for i in O.interactions if i.isReal], default=0.)
     row['resumed'] = {'steps': n, 'from_steps': row['steps'], 'at_rest_before': row['at_rest'],
                       'wall_s': time.time() - t0, 'cpu_s': _cpu()}
