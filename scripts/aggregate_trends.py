@@ -35,10 +35,42 @@ def points(rows, study, key):
         rs = by[x]
         pm, pse = mean_se([r['phi'] for r in rs])
         zm, zse = mean_se([r['Z'] for r in rs])
-        out.append({'x': x, 'n': len(rs), 'phi': pm, 'phi_se': pse, 'Z': zm, 'Z_se': zse,
+        sm, sse = mean_se([r['steps'] for r in rs])
+        out.append({'x': x, 'n': len(rs), 'phi': pm, 'phi_se': pse, 'Z': zm, 'Z_se': zse, 'steps': sm, 'steps_se': sse,
+                    'S': mean_se([r['S'] for r in rs])[0], 'grains': mean_se([r['n_grains'] for r in rs])[0],
+                    'cpu_s': mean_se([r['cpu_s'] for r in rs])[0],
                     'seeds': sorted(r['seed'] for r in rs), 'flagged': sum(not r['window_ok'] for r in rs),
                     'at_rest': sum(bool(r['at_rest']) for r in rs), 'commits': sorted({r['commit'] for r in rs})})
     return out
+
+
+def _err(se):
+    """An error bar: none (0) where one seed gives no standard error."""
+    return se if math.isfinite(se) else 0.
+
+
+def gamma_zero_from_alpha(rows):
+    """The Γ = 0 point of φ(Γ) is a poured pack: the φ(α) job of the same ratio and seed is
+    the same computation (same mixture, box, height, seed; no vibration; one thread, so
+    bitwise the same run), so a gamma study without its own Γ = 0 jobs takes those."""
+    have = {(r['ratio'], r['seed']) for r in rows if r['study'] == 'gamma' and r['Gamma'] == 0}
+    ratios = {r['ratio'] for r in rows if r['study'] == 'gamma'}
+    out = []
+    for r in rows:
+        if r['study'] == 'alpha' and r['ratio'] in ratios and (r['ratio'], r['seed']) not in have:
+            out.append(dict(r, study='gamma', Gamma=0.0, id=r['id'] + ' (alpha job)'))
+    return out
+
+
+def markdown(pts, key, extra=()):
+    """A markdown table of the points: mean ± standard error over seeds."""
+    head = '| %s | seeds | grains | φ | Z | S | steps to rest | CPU s / job |%s' % (key, ''.join(' %s |' % e for e, _ in extra))
+    lines = [head, '|' + '---|' * (8 + len(extra))]
+    for p in pts:
+        lines.append('| %g | %d | %.0f | %.4f ± %.4f | %.3f ± %.3f | %.2f | %.0f ± %.0f | %.0f |%s'
+                     % (p['x'], p['n'], p['grains'], p['phi'], p['phi_se'], p['Z'], p['Z_se'], p['S'], p['steps'],
+                        p['steps_se'], p['cpu_s'], ''.join(' %s |' % f(p) for _, f in extra)))
+    return '\n'.join(lines)
 
 
 def maximum(pts, side):
@@ -68,6 +100,7 @@ def main():
     rows = [r for r in rows if r.get('phi') is not None]
     if not rows:
         sys.exit('no study results under %s' % a.outdir)
+    rows += gamma_zero_from_alpha(rows)
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -106,8 +139,8 @@ def main():
     if pa:
         fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
         x = [p['x'] for p in pa]
-        ax1.errorbar(x, [p['phi'] for p in pa], yerr=[p['phi_se'] for p in pa], fmt='o-', capsize=3, label='ellipack')
-        ax2.errorbar(x, [p['Z'] for p in pa], yerr=[p['Z_se'] for p in pa], fmt='s-', capsize=3, color='C1')
+        ax1.errorbar(x, [p['phi'] for p in pa], yerr=[_err(p['phi_se']) for p in pa], fmt='o-', capsize=3, label='ellipack')
+        ax2.errorbar(x, [p['Z'] for p in pa], yerr=[_err(p['Z_se']) for p in pa], fmt='s-', capsize=3, color='C1')
         for ax in (ax1, ax2):
             ax.set_xscale('log')
             ax.set_xticks([0.1, 0.25, 0.5, 1, 2, 4, 7])
@@ -126,12 +159,15 @@ def main():
         fig.savefig(os.path.join(a.outdir, 'phi_alpha.png'), dpi=120)
         written.append(os.path.join(a.outdir, 'phi_alpha.png'))
         print('phi(alpha) maxima:', json.dumps({s: maximum(pa, s) for s in ('oblate', 'prolate')}))
+        print(markdown(pa, 'α', extra=(('at rest', lambda p: '%d/%d' % (p['at_rest'], p['n'])),)))
     gr = [r for r in rows if r['study'] == 'gamma']
     if gr:
         fig, ax = plt.subplots(figsize=(6, 4))
         for k, ratio in enumerate(sorted({r['ratio'] for r in gr})):
             pg = points([r for r in gr if r['ratio'] == ratio], 'gamma', 'Gamma')
-            ax.errorbar([p['x'] for p in pg], [p['phi'] for p in pg], yerr=[p['phi_se'] for p in pg], fmt='o-',
+            print('phi(Gamma), ratio %g:' % ratio)
+            print(markdown(pg, 'Γ', extra=(('at rest', lambda p: '%d/%d' % (p['at_rest'], p['n'])),)))
+            ax.errorbar([p['x'] for p in pg], [p['phi'] for p in pg], yerr=[_err(p['phi_se']) for p in pg], fmt='o-',
                         capsize=3, label='spheres' if ratio == 1 else 'prolate %g' % ratio)
         for yv, lab in ((0.636, 'An 2009, total feeding'), (0.663, 'An 2009, batch-wise')):
             ax.axhline(yv, color='0.5', ls=':', lw=1)
