@@ -36,7 +36,8 @@ def points(rows, study, key):
         pm, pse = mean_se([r['phi'] for r in rs])
         zm, zse = mean_se([r['Z'] for r in rs])
         sm, sse = mean_se([r['steps'] for r in rs])
-        out.append({'x': x, 'n': len(rs), 'phi': pm, 'phi_se': pse, 'Z': zm, 'Z_se': zse, 'steps': sm, 'steps_se': sse,
+        tm = mean_se([r['steps'] * r['dt'] for r in rs]) if all('dt' in r for r in rs) else (float('nan'),) * 2
+        out.append({'x': x, 'n': len(rs), 'phi': pm, 'phi_se': pse, 'Z': zm, 'Z_se': zse, 'steps': sm, 'steps_se': sse, 'time': tm[0], 'time_se': tm[1],
                     'S': mean_se([r['S'] for r in rs])[0], 'grains': mean_se([r['n_grains'] for r in rs])[0],
                     'cpu_s': mean_se([r['cpu_s'] for r in rs])[0],
                     'seeds': sorted(r['seed'] for r in rs), 'flagged': sum(not r['window_ok'] for r in rs),
@@ -60,6 +61,10 @@ def gamma_zero_from_alpha(rows):
         if r['study'] == 'alpha' and r['ratio'] in ratios and (r['ratio'], r['seed']) not in have:
             out.append(dict(r, study='gamma', Gamma=0.0, id=r['id'] + ' (alpha job)'))
     return out
+
+
+EXTRA = (('at rest', lambda p: '%d/%d' % (p['at_rest'], p['n'])),
+         ('time to rest [s]', lambda p: '%.3f ± %.3f' % (p['time'], p['time_se']) if math.isfinite(p['time']) else '-'))
 
 
 def markdown(pts, key, extra=()):
@@ -159,14 +164,14 @@ def main():
         fig.savefig(os.path.join(a.outdir, 'phi_alpha.png'), dpi=120)
         written.append(os.path.join(a.outdir, 'phi_alpha.png'))
         print('phi(alpha) maxima:', json.dumps({s: maximum(pa, s) for s in ('oblate', 'prolate')}))
-        print(markdown(pa, 'α', extra=(('at rest', lambda p: '%d/%d' % (p['at_rest'], p['n'])),)))
+        print(markdown(pa, 'α', extra=EXTRA))
     gr = [r for r in rows if r['study'] == 'gamma']
     if gr:
         fig, ax = plt.subplots(figsize=(6, 4))
         for k, ratio in enumerate(sorted({r['ratio'] for r in gr})):
             pg = points([r for r in gr if r['ratio'] == ratio], 'gamma', 'Gamma')
             print('phi(Gamma), ratio %g:' % ratio)
-            print(markdown(pg, 'Γ', extra=(('at rest', lambda p: '%d/%d' % (p['at_rest'], p['n'])),)))
+            print(markdown(pg, 'Γ', extra=EXTRA))
             ax.errorbar([p['x'] for p in pg], [p['phi'] for p in pg], yerr=[_err(p['phi_se']) for p in pg], fmt='o-',
                         capsize=3, label='spheres' if ratio == 1 else 'prolate %g' % ratio)
         for yv, lab in ((0.636, 'An 2009, total feeding'), (0.663, 'An 2009, batch-wise')):

@@ -87,7 +87,7 @@ row = {'study': t.study, 'id': jid, 'ratio': t.ratio, 'Gamma': t.Gamma, 'frequen
        'cycles': t.cycles, 'damping': t.damping, 'wall_mu': t.wall_mu, 'seed': int(t.seed), 'side_m': t.side, 'height_m': t.height, 'd_m': t.d,
        'phi': pu['phi'], 'phi_se_subwindows': pu['se'], 'Z': co['Z'], 'rattler_fraction': co['rattler_fraction'],
        'S': oo['S'], 'n_grains': snap.n_grains, 'window_ok': wq['ok'], 'window_width_d': wq['width_d'],
-       'window_grains': wq['grains'], 'window_reasons': wq['reasons'], 'steps': res.steps, 'at_rest': res.atRest,
+       'window_grains': wq['grains'], 'window_reasons': wq['reasons'], 'steps': res.steps, 'dt': O.dt, 'at_rest': res.atRest,
        'wall_s': wall, 'cpu_s': _cpu(), 'commit': commit}
 for r in wq['reasons']:
     print('[%s] WARNING: %s' % (jid, r), flush=True)
