@@ -116,7 +116,7 @@ class OverlapMonitor:
 
 
 MONITOR = OverlapMonitor()
-ENERGY = None                  # an EnergyBalance under --energy
+ENERGY = None                  # an ellipack.energy.EnergyBalance under --energy
 
 
 def diag():
@@ -160,63 +160,6 @@ def diag():
         msg += ' along-axis %s speeds %s spins %s' % ([round(p[1], 3) for p in parts],
                                                        ['%.3g' % p[2] for p in parts], ['%.3g' % p[3] for p in parts])
     print(msg, flush=True)
-
-
-class EnergyBalance:
-    """Energy account of a settling scene (PyRunner with --energy N): kinetic (translation
-    and rotation, from the bodies), gravitational potential and elastic energy against the
-    first call, and what YADE's energy tracker (``O.trackEnergy``) counts as dissipated
-    (``nonviscDamp``: NewtonIntegrator's damping) or the law (``plasticDissipation()``:
-    Coulomb sliding, with ``traceEnergy``). With
-    nothing created, ``rest`` = -(ΔKE + ΔPE + ΔE_el + dissipated) is >= 0 (what the
-    tracker does not see, e.g. sliding it does not count) and a rise of the kinetic
-    energy is paid by the potential energy: grains falling or a pack compacting. A
-    ``rest`` < 0 beyond rounding would be energy made by the model.
-
-    Two YADE 2023.02a details it works around: ``Law2_*.elasticEnergy()`` dereferences
-    the functor's scene, which is set only once the dispatcher has run (so the first call
-    happens from inside a step), and ``O.energy.clear()`` forgets the names while the
-    engines keep their cached indices (so the tracker's values are taken against a
-    baseline instead)."""
-
-    def __init__(self):
-        self.base = None
-
-    def __call__(self):
-        import numpy as np
-        from yade.wrapper import Omega
-        O = Omega()
-        loop = [e for e in O.engines if type(e).__name__ == 'InteractionLoop'][0]
-        newton = [e for e in O.engines if type(e).__name__ == 'NewtonIntegrator'][0]
-        g = np.array(newton.gravity)
-        kt = kr = pe = 0.
-        for b in O.bodies:
-            if b is None or not b.dynamic:
-                continue
-            v = np.array(b.state.vel)
-            kt += 0.5 * b.state.mass * v @ v
-            w = np.array(b.state.ori.toRotationMatrix()).T @ np.array(b.state.angVel)
-            kr += 0.5 * float(np.array(b.state.inertia) @ (w * w))
-            pe -= b.state.mass * g @ np.array(b.state.pos)
-        laws = loop.lawDispatcher.functors
-        el = sum(f.elasticEnergy() for f in laws if hasattr(f, 'elasticEnergy'))
-        slid = sum(f.plasticDissipation() for f in laws if hasattr(f, 'plasticDissipation'))
-        if self.base is None:
-            O.trackEnergy = True
-            for f in loop.lawDispatcher.functors:
-                if hasattr(f, 'traceEnergy'):
-                    f.traceEnergy = True
-            self.base = (kt + kr, pe, el, dict(O.energy.items()), slid)
-            print('ENERGY step %d start: KE %.3e J (rotation %.3e), elastic %.3e J' % (O.iter, kt + kr, kr, el), flush=True)
-            return
-        k0, p0, e0, t0, s0 = self.base
-        tr = {k: v - t0.get(k, 0.) for k, v in O.energy.items()}
-        tr.setdefault('plastDissip', slid - s0)       # the law's own account (traceEnergy)
-        diss = tr.get('nonviscDamp', 0.) + tr['plastDissip']
-        rest = -((kt + kr - k0) + (pe - p0) + (el - e0) + diss)
-        print('ENERGY step %d: dKE %+.3e (KE %.3e, rotation %.3e) dPE %+.3e dE_el %+.3e damping %.3e sliding %.3e '
-              'rest %+.3e J' % (O.iter, kt + kr - k0, kt + kr, kr, pe - p0, el - e0, tr.get('nonviscDamp', 0.),
-                                tr.get('plastDissip', 0.), rest), flush=True)
 
 
 def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_every=1000):
@@ -334,7 +277,8 @@ def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000, energy_
     if diag_every:
         runners.append(PyRunner(iterPeriod=diag_every, command='import study_extremes; study_extremes.diag()'))
     if energy_every:
-        study_extremes.ENERGY = EnergyBalance()
+        from ellipack.energy import EnergyBalance
+        study_extremes.ENERGY = EnergyBalance(O, say=lambda m: print(m, flush=True))
         runners.append(PyRunner(iterPeriod=energy_every, initRun=True,
                                 command='import study_extremes; study_extremes.ENERGY()'))
     O.engines = list(O.engines[:-1]) + runners + [O.engines[-1]]
@@ -407,7 +351,7 @@ if __name__ == '__main__':
     ap.add_argument('--resume', type=int, default=0, metavar='N',
                     help='continue the saved final scene of --case (not at rest) for at most N more steps')
     ap.add_argument('--energy', type=int, default=0, metavar='N',
-                    help='with --resume: print the energy balance every N steps (EnergyBalance)')
+                    help='with --resume: print the energy account every N steps (ellipack.energy.EnergyBalance)')
     a = ap.parse_args()
     if a.case and a.resume:
         resume(a.case, a.seed, a.out, a.resume, a.diag, energy_every=a.energy)

@@ -11,7 +11,7 @@ Two layers:
 * the **scene layer** — :mod:`~ellipack.scene` (boots YADE, registers the classes,
   snapshots of a scene), :mod:`~ellipack.bodies`, :mod:`~ellipack.engines`,
   :mod:`~ellipack.placement`, :mod:`~ellipack.deposit`, :mod:`~ellipack.pipeline`,
-  :mod:`~ellipack.studies` — runs YADE scenes. Data flows one way: scene → Snapshot →
+  :mod:`~ellipack.studies`, :mod:`~ellipack.energy` — runs YADE scenes. Data flows one way: scene → Snapshot →
   files and pictures.
 
 Loading YADE and ellipack's C++ classes (``Ellipsoid``, ``Bo1_Ellipsoid_Aabb``, ...):
