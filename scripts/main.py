@@ -29,6 +29,7 @@ os.environ.setdefault('OMP_NUM_THREADS', '1')   # yade does this; plain python d
 import argparse
 import json
 import platform
+import resource
 import subprocess
 import threading
 import time
@@ -131,7 +132,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
     d = os.path.join(outdir, key, kind)
     os.makedirs(d, exist_ok=True)
     print('\n=== case %s, %s: %s' % (key, kind, c['title']), flush=True)
-    t0 = time.time()
+    t0, c0 = time.time(), _cpu()
     # per-step cost of the packed scene at rest, measured before anything else runs in this process;
     # window: the container shrunk by 2 mean equivalent diameters; rattlers: fewer than 2 contacts,
     # wall contacts counting (the analysis defaults for frictional packs)
@@ -141,6 +142,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
                            progress=lambda s: print('  ' + s, flush=True),
                            record=Recorder(os.path.join(d, 'series'), every=RECORD_EVERY))
     res, snap, summ = pk.result, pk.snapshot, pk.summary
+    cpu_deposit = _cpu() - c0
     O.save(os.path.join(d, 'packing.yade.gz'))   # the final packing, for YADE scripts (O.load)
     analysis.write_json(summ, os.path.join(d, 'summary.json'))
     analysis.write_summary_csvs(summ, os.path.join(d, 'summary'))
@@ -151,6 +153,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
            'S_orientation': summ['orientation']['S'], 'height_m': res.layers[-1]['height'] if res.layers else None,
            'steps': res.steps, 'dt_s': res.timings['dt'], 'at_rest': res.atRest,
            'wall_deposit_s': pk.wall_s, 'wall_total_s': None, 'step_cost_s': pk.step_cost_s,
+           'cpu_deposit_s': cpu_deposit, 'cpu_total_s': None,
            'picture_failures': None}
     analysis.write_json(row, os.path.join(d, 'row.json'))    # the numbers first: a picture may crash
     failed = []
@@ -162,7 +165,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
             print('  %s failed: %s' % (name, e), flush=True)
             failed.append('%s: %s' % (name, e))
     failed += pictures(key, kind, c, snap, summ, d)
-    row.update(wall_total_s=time.time() - t0, picture_failures=failed)
+    row.update(wall_total_s=time.time() - t0, cpu_total_s=_cpu() - c0, picture_failures=failed)
     print('  -> phi %.4f  e %.4f  Z %.3f  (%d grains, %d steps, %.1f s, %.3g ms/step)'
           % (row['phi'], row['void_ratio'], row['Z'], row['n_grains'], row['steps'], pk.wall_s,
              1e3 * pk.step_cost_s), flush=True)
@@ -176,6 +179,13 @@ SIZES = {'main': {'scale': float(os.environ.get('ELLIPACK_MAIN_SCALE', 1.0)), 'c
 
 #: exit status of a worker whose numbers are written but a picture or plot failed
 PICTURES_FAILED = 3
+
+
+def _cpu():
+    """CPU time of this process so far [s] (user + system): what a run costs whatever the
+    load of a shared host (its wall time is that on an idle core, give or take the caches)."""
+    r = resource.getrusage(resource.RUSAGE_SELF)
+    return r.ru_utime + r.ru_stime
 
 
 def run_workers(tasks, args):
@@ -272,13 +282,13 @@ def main(argv=None):
     else:
         rows, failed = run_workers(tasks, args)
     total = time.time() - t0
-    hdr = '| case | grains | kind | phi | void ratio | Z | Z (all) | steps | wall time [s] | ms/step |'
-    lines = [hdr, '|' + '---|' * 10]
+    hdr = '| case | grains | kind | phi | void ratio | Z | Z (all) | steps | wall time [s] | CPU time [s] | ms/step |'
+    lines = [hdr, '|' + '---|' * 11]
     for r in rows:
-        lines.append('| %s | %d | %s | %.4f | %.4f | %.3f | %.3f | %d | %.1f | %.3f |'
+        lines.append('| %s | %d | %s | %.4f | %.4f | %.3f | %.3f | %d | %.1f | %.1f | %.3f |'
                      % (r['case'], r['n_grains'], r['kind'] + (' (%s)' % r['sphere_mode'] if r.get('sphere_mode') else ''),
                         r['phi'], r['void_ratio'], r['Z'], r['Z_all'],
-                        r['steps'], r['wall_deposit_s'], 1e3 * r['step_cost_s']))
+                        r['steps'], r['wall_deposit_s'], r['cpu_deposit_s'], 1e3 * r['step_cost_s']))
     ratios = {}
     for key in keys:
         e = [r for r in rows if r['case'] == key and r['kind'] == 'ellipsoids']
