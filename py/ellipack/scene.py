@@ -26,10 +26,6 @@ from .snapshot import Snapshot  # noqa: E402
 
 __all__ = ['snapshot_from_scene', 'container_bodies', 'accuracies', 'check_accuracy', 'wrapper']
 
-#: accuracy presets assumed when the extension does not export ``ACCURACIES``
-_FALLBACK_ACCURACIES = ('balanced', 'exact')
-
-
 def _refresh_dispatchers(engines):
     """Re-size the dispatch tables of dispatchers built before ellipack's classes had
     class indices (e.g. YADE's default engines): re-assigning the functors re-builds
@@ -53,8 +49,9 @@ _view._refresh_renderer(_ellipack.registeredClasses)
 
 
 def accuracies():
-    """Names of the contact-solver accuracy presets (from the C++ extension)."""
-    return tuple(getattr(_ellipack, 'ACCURACIES', _FALLBACK_ACCURACIES))
+    """Names of the contact-solver accuracy presets (from the C++ extension, built with
+    this package: no guess for an extension that does not say)."""
+    return tuple(_ellipack.ACCURACIES)
 
 
 def check_accuracy(accuracy):
