@@ -80,8 +80,13 @@ namespace {
 				half = Vector3r::Constant(e.semiAxes[0]);
 				return;
 			}
+			if (e.preparedHolds(ori)) { // the guard's box of this step: bitwise the same numbers
+				half = e.preparedHalf;
+				return;
+			}
 			Ellipsoid::Prepared local;
-			half = kernel::aabbHalfExtents(e.preparedAt(ori, local).M_W);
+			e.prepareLocal(ori, local);
+			half = kernel::aabbHalfExtents(local.M_W);
 			return;
 		}
 		// the kernel's formula holds for any linear map of the ellipsoid, shear included
@@ -135,17 +140,25 @@ void Bo1_Ellipsoid_Aabb::go(const shared_ptr<Shape>& cm, shared_ptr<Bound>& bv, 
 
 void EllipsoidBoundGuard::action()
 {
-	const int ellipsoidIndex = Ellipsoid::getClassIndexStatic();
-	bool      sort           = scene->doSort; // the collider runs in this step anyway: no box test
+	const int  ellipsoidIndex = Ellipsoid::getClassIndexStatic();
+	const bool periodic       = scene->isPeriodic;
+	bool       sort           = scene->doSort; // the collider runs in this step anyway: no box test
 	for (const auto& b : *scene->bodies) {
 		if (!b || !b->shape || b->shape->getClassIndex() != ellipsoidIndex) continue;
 		Ellipsoid* e = static_cast<Ellipsoid*>(b->shape.get());
+		// a sphere needs no per-body data, and its box does not change with rotation: the
+		// collider's own trigger suffices
+		if (e->isSphere()) continue;
 		// the per-body solver data of this step, for the bound functor and the Ig2 functors
-		if (!e->isSphere()) e->prepareFor(b->state->ori);
-		// a sphere's box does not change with rotation: the collider's own trigger suffices
-		if (sort || !b->bound || e->isSphere()) continue;
+		const State& st = *b->state;
+		e->prepareFor(st.ori);
+		if (sort || !b->bound) continue;
 		Vector3r c, half;
-		tightBox(scene, *e, b->state->pos, b->state->ori, c, half);
+		if (!periodic) { // tightBox's numbers, from the cache just written
+			c    = st.pos;
+			half = e->preparedHalf;
+		} else
+			tightBox(scene, *e, st.pos, st.ori, c, half);
 		const Bound& bv = *b->bound;
 		// the same expressions as the bound's corners (before its sweep): an unmoved grain
 		// passes bitwise; NaN corners (a reloaded scene) fail the test and re-run the collider

@@ -33,8 +33,9 @@ public:
 	 * of state from Python or by another engine, after loading (it is not saved: empty), and
 	 * for a shape shared by several bodies (it then serves one of them); and it has no
 	 * concurrent writer. */
-	Quaternionr preparedOri; // the key (NaN: empty)
+	Quaternionr preparedOri;  // the key (NaN: empty)
 	Prepared    prepared;
+	Vector3r    preparedHalf; // half-extents of the exact world box at preparedOri, aabbHalfExtents(prepared.M_W)
 	//! write the cache for orientation ori (serial callers only)
 	void prepareFor(const Quaternionr& ori)
 	{
@@ -43,15 +44,20 @@ public:
 			prepared = ellipack::kernel::prepare(Matrix3r(ori.toRotationMatrix()), semiAxes);
 		else
 			ellipack::kernel::reorient(prepared, Matrix3r(ori.toRotationMatrix()));
-		preparedOri = ori;
+		preparedOri  = ori;
+		preparedHalf = ellipack::kernel::aabbHalfExtents(prepared.M_W);
+	}
+	//! does the cache hold the solver data of orientation ori (and of the current semi-axes)?
+	bool preparedHolds(const Quaternionr& ori) const
+	{
+		const Vector3r& p = prepared.s;
+		return preparedOri.w() == ori.w() && preparedOri.x() == ori.x() && preparedOri.y() == ori.y() && preparedOri.z() == ori.z()
+		        && p[0] == semiAxes[0] && p[1] == semiAxes[1] && p[2] == semiAxes[2];
 	}
 	//! the solver data at orientation ori: the cache if it holds it, else computed into local
 	const Prepared& preparedAt(const Quaternionr& ori, Prepared& local) const
 	{
-		const Vector3r& p = prepared.s;
-		if (preparedOri.w() == ori.w() && preparedOri.x() == ori.x() && preparedOri.y() == ori.y() && preparedOri.z() == ori.z()
-		    && p[0] == semiAxes[0] && p[1] == semiAxes[1] && p[2] == semiAxes[2])
-			return prepared;
+		if (preparedHolds(ori)) return prepared;
 		prepareLocal(ori, local);
 		return local;
 	}
@@ -68,7 +74,7 @@ public:
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(Ellipsoid,Shape,"Ellipsoidal particle (ellipack). The body frame is the principal frame: the ellipsoid is :math:`(x/a)^2+(y/b)^2+(z/c)^2\\le 1` in body coordinates, with :math:`(a,b,c)` = :yref:`semiAxes<Ellipsoid.semiAxes>`. Create bodies with ``ellipack.ellipsoid(...)`` so that mass and inertia are consistent.",
 		((Vector3r,semiAxes,Vector3r(NaN,NaN,NaN),Attr::hidden,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all finite and > 0.")),
-		/*ctor*/ createIndex(); preparedOri.coeffs().setConstant(NaN); prepared.s.setConstant(NaN);,
+		/*ctor*/ createIndex(); preparedOri.coeffs().setConstant(NaN); prepared.s.setConstant(NaN); preparedHalf.setConstant(NaN);,
 		/*py*/ .add_property("semiAxes",&Ellipsoid::getSemiAxes,&Ellipsoid::setSemiAxes,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all must be finite and > 0 (ValueError otherwise). Returned by value: assign a whole vector to change it.")
 	);
 	// clang-format on
