@@ -39,6 +39,34 @@ void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&)
 	optForced.separationMargin = std::numeric_limits<Real>::infinity();
 }
 
+EllipsoidSolveCounters::EllipsoidSolveCounters()
+#ifdef YADE_OPENMP
+        : slots((size_t)std::max(1, omp_get_max_threads()))
+#else
+        : slots(1)
+#endif
+{
+}
+
+EllipsoidSolveCounts EllipsoidSolveCounters::sum() const
+{
+	EllipsoidSolveCounts s;
+	for (const auto& x : slots) {
+		s.solves += x.solves;
+		s.iterations += x.iterations;
+		s.notConverged += x.notConverged;
+		s.degenerate += x.degenerate;
+		s.separated += x.separated;
+	}
+	return s;
+}
+
+void EllipsoidSolveCounters::reset()
+{
+	for (auto& x : slots)
+		x = EllipsoidSolveCounts();
+}
+
 void EllipsoidIGeomFunctor::resetCounters()
 {
 	counts.reset();
@@ -56,13 +84,17 @@ bool EllipsoidIGeomFunctor::fill(
         const shared_ptr<Interaction>& c,
         bool                           keepHint) const
 {
-	EllipsoidSolveCounts n;
-	n.solves       = 1;
-	n.iterations   = r.iterations;
-	n.notConverged = r.status == kernel::ContactStatus::IterationCap;
-	n.degenerate   = r.status == kernel::ContactStatus::Degenerate;
-	n.separated    = r.status == kernel::ContactStatus::Separated;
-	counts += n;
+	{
+		EllipsoidSolveCounts& n = counts.local();
+		++n.solves;
+		n.iterations += r.iterations;
+		switch (r.status) {
+			case kernel::ContactStatus::Converged: break;
+			case kernel::ContactStatus::Separated: ++n.separated; break;
+			case kernel::ContactStatus::IterationCap: ++n.notConverged; break;
+			case kernel::ContactStatus::Degenerate: ++n.degenerate; break;
+		}
+	}
 	// invalid input (NaN state): never write it into the interaction
 	if (!std::isfinite(r.distance) || !r.normal_W.allFinite()) return false;
 	const bool fresh = !c->isReal();
@@ -92,14 +124,6 @@ bool EllipsoidIGeomFunctor::fill(
 	// fresh: a new contact (no shear history, no rotation of the previous normal)
 	g.precompute(state1, state2, scene, c, r.normal_W, fresh, shift2, /*avoidGranularRatcheting*/ false);
 	return true;
-}
-
-void EllipsoidIGeomFunctor::countSeparated() const
-{
-	EllipsoidSolveCounts n;
-	n.solves    = 1;
-	n.separated = 1;
-	counts += n;
 }
 
 // Reversed argument order: swap the interaction so that body 1 is the first type, as

@@ -7,6 +7,8 @@
 #include "pkg/ellipsoid/kernel/Contact.hpp"
 
 #include <lib/base/openmp-accu.hpp>
+
+#include <vector>
 #include <pkg/common/Box.hpp>
 #include <pkg/common/Facet.hpp>
 #include <pkg/common/Sphere.hpp>
@@ -15,21 +17,34 @@
 
 namespace yade {
 
-//! Outcome counts of the contact solves of one functor (one OpenMPAccumulator: one thread
-//! lookup per solve). Real: exact counts up to 2^53.
-struct EllipsoidSolveCounts {
-	Real                  solves = 0, iterations = 0, notConverged = 0, degenerate = 0, separated = 0;
-	EllipsoidSolveCounts& operator+=(const EllipsoidSolveCounts& o)
-	{
-		solves += o.solves;
-		iterations += o.iterations;
-		notConverged += o.notConverged;
-		degenerate += o.degenerate;
-		separated += o.separated;
-		return *this;
-	}
+//! Outcome counts of the contact solves of one thread, on a cache line of its own (so that
+//! two threads never write to the same line).
+struct alignas(64) EllipsoidSolveCounts {
+	long long solves = 0, iterations = 0, notConverged = 0, degenerate = 0, separated = 0;
 };
-template <> inline EllipsoidSolveCounts ZeroInitializer<EllipsoidSolveCounts>() { return EllipsoidSolveCounts(); }
+
+/*! The solve counters of one functor: one slot per OpenMP thread, each written by its thread
+ * only (no shared counter, no atomic), summed when read. YADE runs the Ig2 functors in an
+ * OpenMP loop; the slots are sized to omp_get_max_threads() when the functor is made, as
+ * YADE's own OpenMPAccumulator. Read and reset outside parallel sections only. */
+class EllipsoidSolveCounters {
+	std::vector<EllipsoidSolveCounts> slots;
+
+public:
+	EllipsoidSolveCounters();
+	//! the calling thread's slot (a thread beyond the slots made shares the last one)
+	EllipsoidSolveCounts& local()
+	{
+#ifdef YADE_OPENMP
+		const size_t t = (size_t)omp_get_thread_num();
+		return slots[t < slots.size() ? t : slots.size() - 1];
+#else
+		return slots[0];
+#endif
+	}
+	EllipsoidSolveCounts sum() const;
+	void                 reset();
+};
 
 /*! Options, counters and the shared ScGeom filling of ellipack's Ig2 functors.
  *
@@ -53,18 +68,18 @@ public:
 	Options opt;       // derived from accuracy/tolerance/maxIterations in postLoad (read-only in go())
 	Options optForced; // the same without the early exit on separation (force=True requests)
 
-	mutable OpenMPAccumulator<EllipsoidSolveCounts> counts;
+	mutable EllipsoidSolveCounters counts;
 
 	void postLoad(EllipsoidIGeomFunctor&);
 	//! options of a preset ('fast', 'balanced', 'exact'), overridden by tolerance/maxIterations when > 0;
 	//! throws std::invalid_argument naming the bad value
 	static Options makeOptions(const string& accuracy, Real tolerance, int maxIterations, const string& who);
 	void resetCounters();
-	long getSolves() const { return (long)counts.get().solves; }
-	long getIterations() const { return (long)counts.get().iterations; }
-	long getNotConverged() const { return (long)counts.get().notConverged; }
-	long getDegenerate() const { return (long)counts.get().degenerate; }
-	long getSeparated() const { return (long)counts.get().separated; }
+	long getSolves() const { return (long)counts.sum().solves; }
+	long getIterations() const { return (long)counts.sum().iterations; }
+	long getNotConverged() const { return (long)counts.sum().notConverged; }
+	long getDegenerate() const { return (long)counts.sum().degenerate; }
+	long getSeparated() const { return (long)counts.sum().separated; }
 
 protected:
 	// Common tail of every go(): count, decide whether an interaction exists, fill the ScGeom.
@@ -87,7 +102,12 @@ protected:
 		return c->geom && keptNormalSeparates(c, d, ellipack::kernel::supportDistance(q1.M_W, static_cast<const ScGeom*>(c->geom.get())->normal), q2);
 	}
 	// count a solve proven apart without the kernel
-	void countSeparated() const;
+	void countSeparated() const
+	{
+		EllipsoidSolveCounts& n = counts.local();
+		++n.solves;
+		++n.separated;
+	}
 	// solver options of one call: an interaction requested with force=True gets the converged
 	// distance even when the bodies are apart (no early exit on separation)
 	const Options& callOptions(bool force) const { return force ? optForced : opt; }
