@@ -99,7 +99,13 @@ protected:
 	}
 	bool keptNormalSeparates(const shared_ptr<Interaction>& c, const Vector3r& d, const Ellipsoid::Prepared& q1, const Ellipsoid::Prepared& q2) const
 	{
-		return c->geom && keptNormalSeparates(c, d, ellipack::kernel::supportDistance(q1.M_W, static_cast<const ScGeom*>(c->geom.get())->normal), q2);
+		if (!c->geom) return false;
+		const Vector3r& n = static_cast<const ScGeom*>(c->geom.get())->normal;
+		Real            h1, h2;
+		ellipack::kernel::supportDistances(q1.M_W, q2.M_W, n, h1, h2);
+		if (!(ellipack::kernel::distanceLowerBound(n, d, h1, h2) > 0)) return false;
+		countSeparated();
+		return true;
 	}
 	// count a solve proven apart without the kernel
 	void countSeparated() const

@@ -102,6 +102,18 @@ template <class T> inline T supportDistance(const Mat3<T>& M_W, const Vec3<T>& n
 	return sqrt(dot3(n_W, mul3(M_W, n_W)));
 }
 
+/// Support distances of two bodies along the same direction, h_i = sqrt(nᵀ M_i n), from the
+/// symmetric quadratic form with the products of n's components shared (equal to
+/// supportDistance up to rounding, with fewer operations): the separating-normal pre-filter.
+template <class T> inline void supportDistances(const Mat3<T>& M1, const Mat3<T>& M2, const Vec3<T>& n, T& h1, T& h2)
+{
+	using std::sqrt;
+	const T xx = n[0] * n[0], yy = n[1] * n[1], zz = n[2] * n[2];
+	const T x2 = n[0] + n[0], xy = x2 * n[1], xz = x2 * n[2], yz = T(2) * n[1] * n[2];
+	h1 = sqrt(M1(0, 0) * xx + M1(1, 1) * yy + M1(2, 2) * zz + (M1(0, 1) * xy + M1(0, 2) * xz + M1(1, 2) * yz));
+	h2 = sqrt(M2(0, 0) * xx + M2(1, 1) * yy + M2(2, 2) * zz + (M2(0, 1) * xy + M2(0, 2) * xz + M2(1, 2) * yz));
+}
+
 /// Support function h and its gradient x = M n / h for a precomputed M.
 template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const Vec3<T>& n_W)
 {
