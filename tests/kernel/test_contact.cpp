@@ -454,6 +454,13 @@ TEST(Contact, PreparedBodyDataMatchesIndependentFormulas)
 			const Vec3d              n = randomUnit(rng);
 			const oracle::V3<LD>     m { { LD(n[0]), LD(n[1]), LD(n[2]) } };
 			EXPECT_NEAR(supportDistance(q.M_W, n), double(o.h(m)), 1e-14 * e.s.maxCoeff());
+			// the pre-filter's pair form (symmetric quadratic form): this body and a second one
+			const Ell  e2 { Vec3d::Zero(), randomRotation(rng), randomShape(rng, logUniform(rng, 1e-3, 1e3), 20) };
+			const auto o2 = oracle::fromKernel<LD>(e2);
+			double     h1, h2;
+			supportDistances(q.M_W, prepare(e2).M_W, n, h1, h2);
+			EXPECT_NEAR(h1, double(o.h(m)), 1e-14 * e.s.maxCoeff());
+			EXPECT_NEAR(h2, double(o2.h(m)), 1e-14 * e2.s.maxCoeff());
 		}
 		int kmax;
 		e.s.maxCoeff(&kmax);
