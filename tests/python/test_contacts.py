@@ -1,5 +1,6 @@
 """Ellipsoid contacts inside YADE: physics scenes with assertions on numbers."""
 import math
+import os
 import subprocess
 import sys
 import textwrap
@@ -448,6 +449,7 @@ def test_critical_time_step_sphere_limit_and_elongated(O):
 def _threads_script(tmp_path):
     script = tmp_path / 'threads.py'
     script.write_text(textwrap.dedent('''
+        import os
         import numpy as np
         from ellipack import *
         from yade import O, utils
@@ -464,17 +466,48 @@ def _threads_script(tmp_path):
         O.dt = 0.3 * criticalTimeStep()
         O.run(3000, True)
         print('POS', ' '.join('%.17g' % x for b in O.bodies if b.dynamic for x in b.state.pos))
+        O.save(str(os.environ['ELLIPACK_TEST_STATE']))
+    '''))
+    return script
+
+
+def _count_script(tmp_path):
+    """One step from a saved state (bitwise the same start whatever the threads: the same
+    solves), printing the solve counters."""
+    script = tmp_path / 'count.py'
+    script.write_text(textwrap.dedent('''
+        import os
+        import ellipack
+        from yade import O
+        from yade.wrapper import InteractionLoop
+        O.load(os.environ['ELLIPACK_TEST_STATE'])
+        fs = [f for e in O.engines if isinstance(e, InteractionLoop) for f in e.geomDispatcher.functors if hasattr(f, 'nSolves')]
+        for f in fs:
+            f.resetCounters()
+        O.run(1, True)
+        print('COUNTS', ' '.join(str(sum(getattr(f, k) for f in fs)) for k in ('nSolves', 'nIterations', 'nSeparated', 'nNotConverged', 'nDegenerate')))
     '''))
     return script
 
 
 def test_two_threads_give_same_result_as_one(tmp_path):
     script = _threads_script(tmp_path)
-    res = []
-    for j in ('1', '2'):
+    res, counts = [], []
+    state = str(tmp_path / 'settled.yade.gz')
+    env = dict(os.environ, ELLIPACK_TEST_STATE=state)
+    for j in ('2', '1'):
         out = subprocess.run(['yade', '-j', j, '-n', '-x', str(script)], capture_output=True, text=True, timeout=600,
-                             stdin=subprocess.DEVNULL)
+                             stdin=subprocess.DEVNULL, env=env)
         assert out.returncode == 0, out.stderr[-3000:]
         line = [l for l in out.stdout.splitlines() if l.startswith('POS')][-1]
         res.append(np.array([float(x) for x in line.split()[1:]]))
     assert np.allclose(res[0], res[1], rtol=0, atol=1e-6 * 0.02)
+    # the solve counters (one slot per thread, summed when read) count every solve of a step
+    # once, whether one thread or two made them
+    for j in ('1', '2'):
+        out = subprocess.run(['yade', '-j', j, '-n', '-x', str(_count_script(tmp_path))], capture_output=True, text=True, timeout=600,
+                             stdin=subprocess.DEVNULL, env=env)
+        assert out.returncode == 0, out.stderr[-3000:]
+        counts.append([int(x) for x in [l for l in out.stdout.splitlines() if l.startswith('COUNTS')][-1].split()[1:]])
+    assert counts[0][0] > 200 and counts[0][1] > 0 and counts[0][2] > 0
+    assert counts[1] == counts[0]
