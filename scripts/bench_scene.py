@@ -60,8 +60,19 @@ ALL_VARIANTS = ['spheres', 'spheres-asph'] + ['%s-%s' % (s, p) for s in ('e1:1:1
 REST = dict(unbalancedForce=0.05, kineticEnergy=1e-4, maxVelocity=5e-3)
 
 
+def verlet_factor(v):
+    """The collider sweep of a variant 'NAME@F': verletDist = F x the equivalent radius (None: the default)."""
+    return float(v.split('@', 1)[1]) if '@' in v else None
+
+
 def split_variant(v):
-    """('p2:1', 'balanced') for 'p2:1-balanced', ('spheres', None) for the sphere rows."""
+    """('p2:1', 'balanced') for 'p2:1-balanced', ('spheres', None) for the sphere rows (a suffix
+    '@F' sets the collider's verletDist to F x the equivalent radius, see verlet_factor)."""
+    if '@' in v:
+        f = verlet_factor(v)
+        if not (f > 0 and math.isfinite(f)):
+            raise ValueError('variant %r: the verletDist factor after @ must be > 0' % v)
+        v = v.split('@', 1)[0]
     if v in ('spheres', 'spheres-asph'):
         return v, None
     shape, _, preset = v.rpartition('-')
@@ -141,6 +152,8 @@ def build(variant, n, seed, dt):
         s = semi_axes(SHAPES[shape])
         ids = [O.bodies.append(ellipack.ellipsoid(tuple(c), s, orientation=Quaternion(*q), material=mat)) for c, q in zip(cs, qs)]
         O.engines = ellipack.engines(damping=0.3, accuracy=preset)
+    if verlet_factor(variant):
+        next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider').verletDist = verlet_factor(variant) * D_EQ / 2
     O.dt = dt
     return ids
 
@@ -249,6 +262,9 @@ def configure(O, variant):
     """Turn a loaded state of a variant's shape into the variant: the preset of the
     ellipsoid functors, or the aspherical flags of the sphere rows."""
     shape, preset = split_variant(variant)
+    if verlet_factor(variant):   # a new sweep from the next step on (the collider runs then)
+        coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+        coll.verletDist, coll.doSort = verlet_factor(variant) * D_EQ / 2, True
     if preset is not None:
         from ellipack import scene
         if preset not in scene.accuracies():   # 'fast' exists only in builds before its removal
@@ -348,7 +364,6 @@ CATEGORIES = [
     ('  kernel (solver)', ['ellipack::kernel::detail::contactCore<', 'ellipack::kernel::contactSphereSphere<',
                            'ellipack::kernel::detail::polytopeEllipsoid<']),
     ('  prepare in a functor (cache missed)', ['yade::Ellipsoid::prepareLocal(']),
-    ('  counters (OpenMPAccumulator)', ['yade::EllipsoidIGeomFunctor::countSeparated(']),
     ('  fill + ScGeom::precompute', ['yade::EllipsoidIGeomFunctor::fill(']),
     ('    ScGeom::precompute (YADE)', ['yade::ScGeom::precompute(']),
     ('Ig2 sphere functors (YADE)', ['yade::Ig2_Sphere_Sphere_ScGeom::go(', 'yade::Ig2_Wall_Sphere_ScGeom::go(']),
