@@ -151,7 +151,6 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 	const Vector3r   c2        = state2.pos + shift2;
 	const Vector3r   d         = c2 - state1.pos;
 	const bool       candidate = !force && !c->isReal();
-	const bool       spheres   = E1->isSphere() && E2->isSphere();
 	Ellipsoid::Prepared        l1, l2;
 	const Ellipsoid::Prepared* q1 = nullptr;
 	const Ellipsoid::Prepared* q2 = nullptr;
@@ -159,15 +158,16 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 		// Collider candidate, cheap rejections first. Most candidates (pairs whose boxes
 		// overlap, 3-4 per grain) kept a separating normal at their last solve: try it first,
 		// it rejects ~3/4 of them. Then the bounding spheres (exact for two spheres). Either
-		// rejection leaves the interaction untouched: which one fires changes no result.
-		if (!spheres && c->geom) {
+		// rejection leaves the interaction untouched: which one fires changes no result. (Two
+		// spheres seldom keep one: a pair passing their bounding spheres is in contact.)
+		if (c->geom && !(E1->isSphere() && E2->isSphere())) {
 			q1 = &E1->preparedAt(state1.ori, l1);
 			q2 = &E2->preparedAt(state2.ori, l2);
 			if (keptNormalSeparates(c, d, *q1, *q2)) return false;
 		}
 		if (!kernel::boundingSpheresOverlap(d, kernel::boundingRadius(E1->semiAxes), kernel::boundingRadius(E2->semiAxes))) return false;
 	}
-	if (spheres) { // closed form, no per-body data
+	if (E1->isSphere() && E2->isSphere()) { // closed form, no per-body data
 		const Result r = kernel::contactSphereSphere(state1.pos, E1->semiAxes[0], c2, E2->semiAxes[0], callOptions(force));
 		return fill(r, r.h1, r.h2, state1, state2, shift2, force, c);
 	}
