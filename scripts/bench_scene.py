@@ -17,7 +17,9 @@ Variants (``--variants``, default all):
   for any aspherical body (the floor);
 * ``e1:1:1``, ``p2:1``, ``o1:2``, ``p4:1`` with a preset suffix (``-fast``,
   ``-balanced``, ``-exact``): ellipack ellipsoids (sphere-shaped, prolate 2:1,
-  oblate 1:2, prolate 4:1) with ``ellipack.engines(accuracy=...)``.
+  oblate 1:2, prolate 4:1) with ``ellipack.engines(accuracy=...)``;
+* any of them with a suffix ``@F`` (e.g. ``p2:1-balanced@0.1``): the collider's
+  ``verletDist`` set to F x the equivalent radius (the sweep trade, doc/performance.md).
 
 Protocol (short enough for a shared 2-core machine): each shape is poured once for
 ``--prepare-steps`` steps (Balanced; the spheres with YADE's engines) and the state is
