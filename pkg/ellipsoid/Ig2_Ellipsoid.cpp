@@ -39,6 +39,34 @@ void EllipsoidIGeomFunctor::postLoad(EllipsoidIGeomFunctor&)
 	optForced.separationMargin = std::numeric_limits<Real>::infinity();
 }
 
+EllipsoidSolveCounters::EllipsoidSolveCounters()
+#ifdef YADE_OPENMP
+        : slots((size_t)std::max(1, omp_get_max_threads()))
+#else
+        : slots(1)
+#endif
+{
+}
+
+EllipsoidSolveCounts EllipsoidSolveCounters::sum() const
+{
+	EllipsoidSolveCounts s;
+	for (const auto& x : slots) {
+		s.solves += x.solves;
+		s.iterations += x.iterations;
+		s.notConverged += x.notConverged;
+		s.degenerate += x.degenerate;
+		s.separated += x.separated;
+	}
+	return s;
+}
+
+void EllipsoidSolveCounters::reset()
+{
+	for (auto& x : slots)
+		x = EllipsoidSolveCounts();
+}
+
 void EllipsoidIGeomFunctor::resetCounters()
 {
 	counts.reset();
@@ -56,13 +84,17 @@ bool EllipsoidIGeomFunctor::fill(
         const shared_ptr<Interaction>& c,
         bool                           keepHint) const
 {
-	EllipsoidSolveCounts n;
-	n.solves       = 1;
-	n.iterations   = r.iterations;
-	n.notConverged = r.status == kernel::ContactStatus::IterationCap;
-	n.degenerate   = r.status == kernel::ContactStatus::Degenerate;
-	n.separated    = r.status == kernel::ContactStatus::Separated;
-	counts += n;
+	{
+		EllipsoidSolveCounts& n = counts.local();
+		++n.solves;
+		n.iterations += r.iterations;
+		switch (r.status) {
+			case kernel::ContactStatus::Converged: break;
+			case kernel::ContactStatus::Separated: ++n.separated; break;
+			case kernel::ContactStatus::IterationCap: ++n.notConverged; break;
+			case kernel::ContactStatus::Degenerate: ++n.degenerate; break;
+		}
+	}
 	// invalid input (NaN state): never write it into the interaction
 	if (!std::isfinite(r.distance) || !r.normal_W.allFinite()) return false;
 	const bool fresh = !c->isReal();
@@ -94,14 +126,6 @@ bool EllipsoidIGeomFunctor::fill(
 	return true;
 }
 
-void EllipsoidIGeomFunctor::countSeparated() const
-{
-	EllipsoidSolveCounts n;
-	n.solves    = 1;
-	n.separated = 1;
-	counts += n;
-}
-
 // Reversed argument order: swap the interaction so that body 1 is the first type, as
 // YADE's own Ig2 functors for two different shapes do.
 #define ELLIPACK_IG2_GO_REVERSE(Klass)                                                                                                                 \
@@ -126,18 +150,32 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 	const Ellipsoid* E2        = static_cast<const Ellipsoid*>(cm2.get());
 	const Vector3r   c2        = state2.pos + shift2;
 	const Vector3r   d         = c2 - state1.pos;
-	const bool       candidate = !c->isReal() && !force;
-	// collider candidate: cheap rejections first (exact for two spheres)
-	if (candidate && !kernel::boundingSpheresOverlap(d, kernel::boundingRadius(E1->semiAxes), kernel::boundingRadius(E2->semiAxes))) return false;
+	const bool       candidate = !force && !c->isReal();
+	Ellipsoid::Prepared        l1, l2;
+	const Ellipsoid::Prepared* q1 = nullptr;
+	const Ellipsoid::Prepared* q2 = nullptr;
+	if (candidate) {
+		// Collider candidate, cheap rejections first. Most candidates (pairs whose boxes
+		// overlap, 3-4 per grain) kept a separating normal at their last solve: try it first,
+		// it rejects ~3/4 of them. Then the bounding spheres (exact for two spheres). Either
+		// rejection leaves the interaction untouched: which one fires changes no result. (Two
+		// spheres seldom keep one: a pair passing their bounding spheres is in contact.)
+		if (c->geom && !(E1->isSphere() && E2->isSphere())) {
+			q1 = &E1->preparedAt(state1.ori, l1);
+			q2 = &E2->preparedAt(state2.ori, l2);
+			if (keptNormalSeparates(c, d, *q1, *q2)) return false;
+		}
+		if (!kernel::boundingSpheresOverlap(d, kernel::boundingRadius(E1->semiAxes), kernel::boundingRadius(E2->semiAxes))) return false;
+	}
 	if (E1->isSphere() && E2->isSphere()) { // closed form, no per-body data
 		const Result r = kernel::contactSphereSphere(state1.pos, E1->semiAxes[0], c2, E2->semiAxes[0], callOptions(force));
 		return fill(r, r.h1, r.h2, state1, state2, shift2, force, c);
 	}
-	Ellipsoid::Prepared        l1, l2;
-	const Ellipsoid::Prepared& q1 = E1->preparedAt(state1.ori, l1);
-	const Ellipsoid::Prepared& q2 = E2->preparedAt(state2.ori, l2);
-	if (candidate && keptNormalSeparates(c, d, q1, q2)) return false;
-	const Result r = kernel::contactEllipsoidEllipsoid(state1.pos, q1, c2, q2, callOptions(force), warmNormal(c));
+	if (!q1) {
+		q1 = &E1->preparedAt(state1.ori, l1);
+		q2 = &E2->preparedAt(state2.ori, l2);
+	}
+	const Result r = kernel::contactEllipsoidEllipsoid(state1.pos, *q1, c2, *q2, callOptions(force), warmNormal(c));
 	return fill(r, r.h1, r.h2, state1, state2, shift2, force, c);
 }
 
