@@ -129,10 +129,12 @@ def main():
     if vw:
         groups = {}
         for r in vw:
-            groups.setdefault((r['Gamma'], r['cycles'], r['damping'], r['wall_mu']), []).append(r)
+            groups.setdefault((r['Gamma'], r['cycles'], r['damping'], r.get('vib_damping', r['damping']), r['wall_mu']),
+                              []).append(r)
         with open(os.path.join(a.outdir, 'vibration_why.csv'), 'w', newline='') as fh:
             w = csv.writer(fh)
-            w.writerow(['Gamma', 'cycles', 'damping', 'wall_mu', 'n_seeds', 'phi_mean', 'phi_se', 'Z_mean', 'Z_se'])
+            w.writerow(['Gamma', 'cycles', 'damping', 'vib_damping', 'wall_mu', 'n_seeds', 'phi_mean', 'phi_se', 'Z_mean',
+                        'Z_se'])
             for k in sorted(groups):
                 pm, pse = mean_se([r['phi'] for r in groups[k]])
                 zm, zse = mean_se([r['Z'] for r in groups[k]])

@@ -72,12 +72,18 @@ PROTOCOL = {
                 # the rolling and spinning that no force of the linear law opposes; dt = 0.02 tc.
                 # Explicit stability: mR |Fn| dt / I < 2 with I = 0.4 m c² about a needle's axis
                 # (6e-13 kg m²) and |Fn| up to ~0.2 N in impacts: mR = 5e-5 blew up, 1e-6 has 5 ×
-                'tc': 5e-5, 'en': 0.5, 'mR': 1e-6, 'dtFraction': 0.02},
+                'tc': 5e-5, 'en': 0.5, 'mR': 1e-6, 'dtFraction': 0.02,
+                # --law rolling: the linear law with a rolling and twisting resistance whose
+                # static limit η r |Fn| holds a needle lying in a groove of slope tan θ < η (the
+                # viscous mR only slows it, doc/validation.md, Extremes)
+                'rolling': 0.1},
     # a 10 mm grain weighs 1000 small ones, and a small grain on the floor under big ones
     # has kn = E h_small: δ / s_min = F / (E s_min²) grows as (D/d)² against a monosized
     # pack. At 5 MPa a small grain under ~4.5 big-grain weights sat at 6.4 % (stopped run,
     # doc/results/extremes/sizes10_E5MPa_stopped.log); 20 MPa gives 1.6 % for that load
-    'sizes10': {'law': 'frict', 'young': 2e7},
+    # --law rolling (η = 0.1): small prolate grains lying on their side are rollers under
+    # the linear law, and the big grains kept sinking on them (doc/validation.md, Extremes)
+    'sizes10': {'law': 'frict', 'young': 2e7, 'rolling': 0.1},
 }
 
 
@@ -162,7 +168,7 @@ def diag():
     print(msg, flush=True)
 
 
-def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_every=1000):
+def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_every=1000, rolling=None):
     import numpy as np
     import ellipack
     from ellipack.deposit import deposit
@@ -186,6 +192,13 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
                              frictionAngle=math.atan(DEFAULT_FRICTION), label=label)
         mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=vmat()) for f in mix.families])
         wallMaterial, timeStep, young = vmat('walls'), visc['dtFraction'] * visc['tc'], None
+    elif law == 'rolling':
+        # CohFrictMat without cohesion: rolling and twisting resistance η r |Fn| (engines(law='rolling'))
+        rolling = proto.get('rolling', 0.1) if rolling is None else rolling
+        kw = {'young': young} if young else {}
+        mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=grainMaterial(rolling=rolling, **kw))
+                       for f in mix.families])
+        wallMaterial = grainMaterial(rolling=rolling, label='walls', **kw)
     elif young:
         mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=grainMaterial(young=young))
                        for f in mix.families])
@@ -231,6 +244,7 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
            'max_overlap_during_run_m': monitor.max, 'max_overlap_during_run_step': monitor.step,
            'max_overlap_during_run_over_smallest_semi_axis': monitor.max / smallest,
            'overlap_sampled_every': monitor_every, 'maxSteps_per_stage': stability.maxSteps, 'law': law, 'viscoelastic': visc,
+           'rolling': rolling if law == 'rolling' else None,
            'young': None if visc else (young or ellipack.deposit.DEFAULT_YOUNG),
            'scale': scale, 'mixture': mix.describe(), 'box': box.info(), 'targetHeight': target,
            'layerThickness': layer}
@@ -328,7 +342,7 @@ def table(out):
         during = r.get('max_overlap_during_run_over_smallest_semi_axis')
         lines.append('| %s | %s%s | %d | %s | %g | %.0f | %d | %d | %d | %.4f (%s) | %s | %d | %.3g | %d | %d | %d | %s |'
                      % (r['file'], r['case'], '' if r.get('scale', 1) == 1 else ' ×%g' % r['scale'], r['seed'],
-                        r.get('law', 'frict'), (r.get('young') or 2e6) / 1e6 if not r.get('viscoelastic') else float('nan'),
+                        r.get('law', 'frict') + (' η=%g' % r['rolling'] if r.get('rolling') is not None else ''), (r.get('young') or 2e6) / 1e6 if not r.get('viscoelastic') else float('nan'),
                         1e3 * (r['box']['hi'][0] - r['box']['lo'][0]), r['n_grains'], r['escaped'], r['nan'],
                         r['max_overlap_over_smallest_semi_axis'], '-' if during is None else '%.4f' % during,
                         r['at_rest'], r['steps'], r['dt'], c['nSolves'], c['nNotConverged'], c['nDegenerate'],
@@ -346,8 +360,11 @@ if __name__ == '__main__':
     ap.add_argument('--scale', type=float, default=1.0, help='multiply the grain count')
     ap.add_argument('--young', type=float, default=None, help='Young modulus of grains and walls [Pa] '
                     '(default: the case\'s PROTOCOL; 0: deposit\'s FrictMat, 2 MPa)')
-    ap.add_argument('--law', choices=('frict', 'hertz', 'viscoelastic'), default=None,
-                    help='contact law (default: the case\'s PROTOCOL; viscoelastic takes tc, en, mR, dtFraction from it)')
+    ap.add_argument('--law', choices=('frict', 'hertz', 'viscoelastic', 'rolling'), default=None,
+                    help='contact law (default: the case\'s PROTOCOL; viscoelastic takes tc, en, mR, dtFraction from it, '
+                    'rolling its rolling-resistance coefficient)')
+    ap.add_argument('--rolling', type=float, default=None, metavar='ETA',
+                    help='with --law rolling: rolling and twisting resistance coefficient (default: the case\'s PROTOCOL)')
     ap.add_argument('--resume', type=int, default=0, metavar='N',
                     help='continue the saved final scene of --case (not at rest) for at most N more steps')
     ap.add_argument('--energy', type=int, default=0, metavar='N',
@@ -356,6 +373,6 @@ if __name__ == '__main__':
     if a.case and a.resume:
         resume(a.case, a.seed, a.out, a.resume, a.diag, energy_every=a.energy)
     elif a.case:
-        run(a.case, a.seed, a.out, a.diag, a.scale, a.young, a.law)
+        run(a.case, a.seed, a.out, a.diag, a.scale, a.young, a.law, rolling=a.rolling)
     if a.table or not a.case:
         print(table(a.out))

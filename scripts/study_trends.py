@@ -13,8 +13,9 @@ recorded.
 * ``study=gamma``: ``ratio`` 1 (spheres as 1:1:1 ellipsoids) or 1.5, final vibration
   Γ = ``Gamma`` at ``frequency`` (60 Hz), ``cycles`` (10, 2 of ramp); Γ = 0: none;
 * ``study=vibwhy``: as gamma, varying what could keep vibration from densifying:
-  ``cycles``, NewtonIntegrator ``damping`` (0.3; it acts during the vibration too) and the
-  walls' friction coefficient ``wall_mu`` (0.5).
+  ``cycles``, NewtonIntegrator's damping during the vibration only ``vib_damping``
+  (negative: ``damping``, 0.3, the pour's) and the walls' friction coefficient ``wall_mu``
+  (0.5; pour and vibration).
 
   yade-batch --job-threads=1 -j 2 scripts/study_phi_alpha.table scripts/study_trends.py
   yade-batch --job-threads=1 -j 2 scripts/study_phi_gamma.table scripts/study_trends.py
@@ -33,7 +34,8 @@ import ellipack  # noqa: F401
 from yade import utils
 
 utils.readParamsFromTable(study='alpha', ratio=2.0, Gamma=0.0, frequency=60.0, cycles=10.0, seed=1, side=0.03,
-                          height=0.02, d=0.003, damping=0.3, wall_mu=0.5, outdir='out/trends', noTableOk=True)
+                          height=0.02, d=0.003, damping=0.3, vib_damping=-1.0, wall_mu=0.5, outdir='out/trends',
+                          noTableOk=True)
 from yade.params import table as t  # noqa: E402
 from ellipack import analysis, validation  # noqa: E402
 from ellipack.deposit import Box, Family, Fixed, Mixture, Spheroid, Vibration, deposit, grainMaterial  # noqa: E402
@@ -55,9 +57,9 @@ jid = job_id(O, default='%s_r%g_G%g_s%d' % (t.study, t.ratio, t.Gamma, t.seed))
 mix = Mixture([Family('r%g' % t.ratio, 1.0, Fixed(t.d), Spheroid(t.ratio))])
 R = mix.boundingRadius()
 vib = None
-if t.study == 'gamma' and t.Gamma > 0:
+if t.study in ('gamma', 'vibwhy') and t.Gamma > 0:
     vib = Vibration(Gamma=t.Gamma, frequency=t.frequency, cycles=t.cycles, rampCycles=min(2., t.cycles / 2),
-                    final=True)
+                    final=True, damping=t.vib_damping if t.vib_damping >= 0 else None)
 t0 = time.time()
 res = deposit(mix, Box((0, 0, 0), (t.side, t.side, 5 * t.height)), t.height, max(t.height / 2, 2.05 * R),
               seed=int(t.seed), vibration=vib, O=O, damping=t.damping,
@@ -84,7 +86,8 @@ try:
 except OSError:
     commit = 'unknown'
 row = {'study': t.study, 'id': jid, 'ratio': t.ratio, 'Gamma': t.Gamma, 'frequency': t.frequency,
-       'cycles': t.cycles, 'damping': t.damping, 'wall_mu': t.wall_mu, 'seed': int(t.seed), 'side_m': t.side, 'height_m': t.height, 'd_m': t.d,
+       'cycles': t.cycles, 'damping': t.damping, 'vib_damping': t.vib_damping if t.vib_damping >= 0 else t.damping,
+       'wall_mu': t.wall_mu, 'seed': int(t.seed), 'side_m': t.side, 'height_m': t.height, 'd_m': t.d,
        'phi': pu['phi'], 'phi_se_subwindows': pu['se'], 'Z': co['Z'], 'rattler_fraction': co['rattler_fraction'],
        'S': oo['S'], 'n_grains': snap.n_grains, 'window_ok': wq['ok'], 'window_width_d': wq['width_d'],
        'window_grains': wq['grains'], 'window_reasons': wq['reasons'], 'steps': res.steps, 'dt': O.dt, 'at_rest': res.atRest,

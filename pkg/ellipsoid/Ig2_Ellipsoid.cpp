@@ -11,7 +11,7 @@
 namespace yade {
 
 YADE_PLUGIN((EllipsoidIGeomFunctor)(Ig2_Ellipsoid_Ellipsoid_ScGeom)(Ig2_Sphere_Ellipsoid_ScGeom)(Ig2_Wall_Ellipsoid_ScGeom)(Ig2_Box_Ellipsoid_ScGeom)(
-        Ig2_Facet_Ellipsoid_ScGeom));
+        Ig2_Facet_Ellipsoid_ScGeom)(Ig2_Wall_Sphere_ScGeom6D));
 
 namespace kernel = ellipack::kernel;
 
@@ -105,12 +105,13 @@ bool EllipsoidIGeomFunctor::fill(
 		// apart, instead of a cold solve every step. Allocated once per candidate pair; saved
 		// and reloaded with the scene (YADE saves interactions that have a geom).
 		if (keepHint) {
-			if (!c->geom) c->geom = shared_ptr<ScGeom>(new ScGeom());
+			if (!c->geom) c->geom = newGeom();
 			c->geom->cast<ScGeom>().normal = r.normal_W;
 		}
 		return false;
 	}
-	if (!c->geom) c->geom = shared_ptr<ScGeom>(new ScGeom());
+	// a new contact of a functor switched to scGeom6D may hold a candidate's plain ScGeom
+	if (!c->geom || (fresh && scGeom6D && !dynamic_cast<ScGeom6D*>(c->geom.get()))) c->geom = newGeom();
 	ScGeom& g          = c->geom->cast<ScGeom>();
 	g.contactPoint     = r.point_W;
 	g.penetrationDepth = -r.distance;
@@ -123,6 +124,8 @@ bool EllipsoidIGeomFunctor::fill(
 	// ----
 	// fresh: a new contact (no shear history, no rotation of the previous normal)
 	g.precompute(state1, state2, scene, c, r.normal_W, fresh, shift2, /*avoidGranularRatcheting*/ false);
+	// bending and twist since creation (a new contact starts from the current orientations)
+	if (scGeom6D) static_cast<ScGeom6D&>(g).precomputeRotations(state1, state2, fresh, /*creep*/ false);
 	return true;
 }
 
@@ -289,5 +292,47 @@ bool Ig2_Facet_Ellipsoid_ScGeom::go(
 }
 
 ELLIPACK_IG2_GO_REVERSE(Ig2_Facet_Ellipsoid_ScGeom)
+
+// ---------------------------------------------------------------------------------------
+bool Ig2_Wall_Sphere_ScGeom6D::go(
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
+{
+	const Wall* wall   = static_cast<const Wall*>(cm1.get());
+	const Real  radius = static_cast<const Sphere*>(cm2.get())->radius;
+	const int   ax     = wall->axis;
+	const Real  dist   = state2.pos[ax] + shift2[ax] - state1.pos[ax]; // signed distance of the centre from the wall
+	if (!std::isfinite(dist)) return false;                             // never write a NaN state into the interaction
+	if (!c->isReal() && std::abs(dist) > radius && !force) return false;
+	// as Ig2_Wall_Sphere_ScGeom: contact point = the centre projected on the wall; normal
+	// along the axis, towards the sphere for a two-sided wall (sense 0)
+	Vector3r contactPoint = state2.pos + shift2;
+	contactPoint[ax]      = state1.pos[ax];
+	Vector3r n            = Vector3r::Zero();
+	n[ax]                 = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
+	const bool isNew      = !c->geom || !dynamic_cast<ScGeom6D*>(c->geom.get());
+	if (isNew) c->geom = shared_ptr<ScGeom6D>(new ScGeom6D());
+	ScGeom6D& g        = static_cast<ScGeom6D&>(*c->geom);
+	g.radius1          = radius;
+	g.radius2          = radius;
+	g.contactPoint     = contactPoint;
+	g.penetrationDepth = radius - std::abs(dist);
+	g.precompute(state1, state2, scene, c, n, isNew, shift2, noRatch);
+	g.precomputeRotations(state1, state2, isNew, /*creep*/ false);
+	return true;
+}
+
+bool Ig2_Wall_Sphere_ScGeom6D::goReverse(
+        const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
+        const shared_ptr<Interaction>& c)
+{
+	c->swapOrder();
+	return go(cm2, cm1, state2, state1, -shift2, force, c);
+}
 
 } // namespace yade

@@ -1,6 +1,6 @@
 // ellipack: interaction-geometry functors of ellipsoids with ellipsoids, walls, boxes,
 // facets and spheres. Thin adapters: unpack the States, call the contact kernel
-// (pkg/ellipsoid/kernel/), fill a ScGeom, call ScGeom::precompute.
+// (pkg/ellipsoid/kernel/), fill a ScGeom (or ScGeom6D), call ScGeom::precompute.
 #pragma once
 
 #include "pkg/ellipsoid/Ellipsoid.hpp"
@@ -107,6 +107,8 @@ protected:
 		countSeparated();
 		return true;
 	}
+	// an empty geom of the kind this functor produces (ScGeom6D with scGeom6D)
+	shared_ptr<IGeom> newGeom() const { return scGeom6D ? shared_ptr<IGeom>(new ScGeom6D()) : shared_ptr<IGeom>(new ScGeom()); }
 	// count a solve proven apart without the kernel
 	void countSeparated() const
 	{
@@ -132,6 +134,7 @@ public:
 		// ---- Hertz radii (HertzRadii.hpp) ----
 		((bool,hertzRadii,false,,"Fill :yref:`ScGeom.radius1`, :yref:`radius2<ScGeom.radius2>` from the curvature of both surfaces at the contact, once when the contact is created, so that :yref:`Ip2_FrictMat_FrictMat_MindlinPhys` (R = r1 r2/(r1 + r2)) gets the radius of Hertz's elliptical contact (Johnson, Contact Mechanics, ch. 4; containers count as flat), instead of the support distances every step. Set by ``ellipack.engines(law='hertz')``; doc/contacts.md."))
 		// ----
+		((bool,scGeom6D,false,,"Produce :yref:`ScGeom6D` (relative rotations tracked: :yref:`bending<ScGeom6D.bending>` and :yref:`twist<ScGeom6D.twist>` from the orientations at contact creation) instead of :yref:`ScGeom`, for laws with contact moments such as :yref:`Law2_ScGeom6D_CohFrictPhys_CohesionMoment` (rolling and twisting resistance). Set by ``ellipack.engines(law='rolling')``; doc/contacts.md."))
 		,
 		/*ctor*/ postLoad(*this);,
 		/*py*/ .add_property("nSolves",&EllipsoidIGeomFunctor::getSolves,"Contact solves since the last :yref:`resetCounters<EllipsoidIGeomFunctor.resetCounters>`.")
@@ -205,5 +208,26 @@ public:
 	DEFINE_FUNCTOR_ORDER_2D(Facet, Ellipsoid);
 };
 REGISTER_SERIALIZABLE(Ig2_Facet_Ellipsoid_ScGeom);
+
+/*! Wall–sphere ScGeom6D, which YADE does not have (it has Ig2_Sphere_Sphere_ScGeom6D,
+ * Ig2_Box_Sphere_ScGeom6D, Ig2_Facet_Sphere_ScGeom6D): the geometry of YADE's
+ * Ig2_Wall_Sphere_ScGeom (normal along the wall axis, radii (r, r), contact point half-way
+ * into the overlap) plus the relative rotations, so that spheres in walled boxes can use
+ * laws with contact moments next to ellipsoids (``ellipack.engines(law='rolling')``). */
+class Ig2_Wall_Sphere_ScGeom6D : public IGeomFunctor {
+public:
+	bool go(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2,
+	        const bool& force, const shared_ptr<Interaction>& c) override;
+	bool goReverse(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2,
+	               const bool& force, const shared_ptr<Interaction>& c) override;
+	// clang-format off
+	YADE_CLASS_BASE_DOC_ATTRS(Ig2_Wall_Sphere_ScGeom6D,IGeomFunctor,"Wall–sphere :yref:`ScGeom6D`: the geometry of :yref:`Ig2_Wall_Sphere_ScGeom` with bending and twist tracked (:yref:`ScGeom6D.precomputeRotations`), for :yref:`Law2_ScGeom6D_CohFrictPhys_CohesionMoment` in walled containers. Set by ``ellipack.engines(law='rolling')``.",
+		((bool,noRatch,true,,"Relative velocity from the radius, not the contact point, as :yref:`Ig2_Wall_Sphere_ScGeom.noRatch`."))
+	);
+	// clang-format on
+	FUNCTOR2D(Wall, Sphere);
+	DEFINE_FUNCTOR_ORDER_2D(Wall, Sphere);
+};
+REGISTER_SERIALIZABLE(Ig2_Wall_Sphere_ScGeom6D);
 
 } // namespace yade

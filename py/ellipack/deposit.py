@@ -62,9 +62,33 @@ _PHI_SLAB = 0.2
 
 
 def grainMaterial(young=DEFAULT_YOUNG, density=DEFAULT_DENSITY, friction=DEFAULT_FRICTION,
-                  poisson=DEFAULT_POISSON, label=None):
-    """FrictMat for grains: Young modulus [Pa], density [kg/m³], friction coefficient."""
-    m = scene.wrapper.FrictMat(young=young, density=density, poisson=poisson, frictionAngle=math.atan(friction))
+                  poisson=DEFAULT_POISSON, label=None, rolling=None, twisting=None, rollingStiffness=2.0):
+    """Material for grains (and walls): Young modulus [Pa], density [kg/m³], friction
+    coefficient, shear/normal stiffness ratio ``poisson``. A FrictMat, or with ``rolling``
+    a CohFrictMat without cohesion for ``ellipack.engines(law='rolling')``:
+
+    :param rolling: rolling-resistance coefficient η ≥ 0 (``CohFrictMat.etaRoll``): the
+        bending moment at a contact is limited to η × min(r1, r2) × |Fn| (r the contact's
+        ScGeom radii: support distances for ellipsoids), so a grain on a slope of angle θ
+        with tan θ < η rolls no further (doc/contacts.md)
+    :param twisting: the same for the twisting moment about the normal (``etaTwist``);
+        default: ``rolling``
+    :param rollingStiffness: rolling and twisting stiffness k_r = α r1 r2 k_s
+        (``alphaKr``, ``alphaKtw``; YADE's default 2)"""
+    w = scene.wrapper
+    if rolling is None:
+        if twisting is not None:
+            raise ValueError('grainMaterial: twisting=%r needs rolling (a rolling-resistance coefficient)' % (twisting,))
+        m = w.FrictMat(young=young, density=density, poisson=poisson, frictionAngle=math.atan(friction))
+    else:
+        twisting = rolling if twisting is None else twisting
+        for name, v in (('rolling', rolling), ('twisting', twisting), ('rollingStiffness', rollingStiffness)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError('grainMaterial: %s must be a finite number >= 0, got %r' % (name, v))
+        m = w.CohFrictMat(young=young, density=density, poisson=poisson, frictionAngle=math.atan(friction),
+                          isCohesive=False, normalCohesion=0, shearCohesion=0, momentRotationLaw=True,
+                          etaRoll=float(rolling), etaTwist=float(twisting), alphaKr=float(rollingStiffness),
+                          alphaKtw=float(rollingStiffness))
     if label:
         m.label = label
     return m
@@ -242,7 +266,8 @@ class _Deposition:
         if self.record is not None:
             extra.append(self.record.engine())
         shapes = {'Sphere' if self.spheres else 'Ellipsoid', 'Wall' if isinstance(self.container, Box) else 'Facet'}
-        O.engines = engines(O, shapes=shapes, damping=self.damping, accuracy=self.accuracy, extra=extra,
+        damping = v.damping if (vibrate and v.damping is not None) else self.damping
+        O.engines = engines(O, shapes=shapes, damping=damping, accuracy=self.accuracy, extra=extra,
                             spheres=self.sphereMode, **self.engineOptions)
         if self.onEngines is not None:
             self.onEngines(O, O.engines)

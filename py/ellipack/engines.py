@@ -22,7 +22,14 @@ LAWS = {
     # radius radius1*radius2/(radius1+radius2) is, for ellipsoids, that of Hertz's elliptical
     # contact from both surfaces' curvatures (Ig2 hertzRadii=True; doc/contacts.md)
     'hertz': ('Ip2_FrictMat_FrictMat_MindlinPhys', 'Law2_ScGeom_MindlinPhys_Mindlin', {}),
+    # the linear law of 'frict' plus rolling and twisting resistance with static (plastic)
+    # limits: YADE's cohesive-frictional law without cohesion, on ScGeom6D; grains and walls
+    # need CohFrictMat with momentRotationLaw (ellipack.deposit.grainMaterial(rolling=η));
+    # forces at the contact point for any shape, moments from the incremental relative rotation
+    'rolling': ('Ip2_CohFrictMat_CohFrictMat_CohFrictPhys', 'Law2_ScGeom6D_CohFrictPhys_CohesionMoment', {}),
 }
+#: options of a law's functor that every scene gets (LAWS' own apply to non-spherical bodies)
+_LAW_ALWAYS = {'rolling': {'useIncrementalForm': True, 'always_use_moment_law': True}}
 
 _BOUND = {'Ellipsoid': 'Bo1_Ellipsoid_Aabb', 'Sphere': 'Bo1_Sphere_Aabb', 'Facet': 'Bo1_Facet_Aabb',
           'Box': 'Bo1_Box_Aabb', 'Wall': 'Bo1_Wall_Aabb'}
@@ -36,7 +43,36 @@ _GEOM = {('Ellipsoid', 'Ellipsoid'): 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
          ('Wall', 'Sphere'): 'Ig2_Wall_Sphere_ScGeom',
          ('Box', 'Sphere'): 'Ig2_Box_Sphere_ScGeom',
          ('Facet', 'Sphere'): 'Ig2_Facet_Sphere_ScGeom'}
+# the same with ScGeom6D, for laws with contact moments (law='rolling'); ellipack's
+# ellipsoid functors produce it with scGeom6D=True; Wall-Sphere is ellipack's (YADE has none)
+_GEOM6D = {('Sphere', 'Sphere'): 'Ig2_Sphere_Sphere_ScGeom6D',
+           ('Wall', 'Sphere'): 'Ig2_Wall_Sphere_ScGeom6D',
+           ('Box', 'Sphere'): 'Ig2_Box_Sphere_ScGeom6D',
+           ('Facet', 'Sphere'): 'Ig2_Facet_Sphere_ScGeom6D'}
 _DYNAMIC_SHAPES = ('Ellipsoid', 'Sphere')
+
+
+def _checkMaterials(O, law):
+    """law='rolling' needs CohFrictMat with momentRotationLaw on every body (else YADE's
+    Ip2 finds no functor, or the pair gets no moment); any other law would silently ignore
+    such materials' rolling resistance. Raise ValueError naming the materials."""
+    bad, rolling = set(), set()
+    for b in O.bodies:
+        if b is None:
+            continue
+        m = b.mat
+        name = '%s %r' % (type(m).__name__, m.label)
+        isRolling = type(m).__name__ == 'CohFrictMat' and bool(m.momentRotationLaw)
+        if law == 'rolling' and not isRolling:
+            bad.add(name)
+        if law != 'rolling' and isRolling:
+            rolling.add(name)
+    if bad:
+        raise ValueError("law='rolling' needs every body's material to be a CohFrictMat with momentRotationLaw=True "
+                         "(ellipack.deposit.grainMaterial(rolling=eta)); these are not: %s" % ', '.join(sorted(bad)))
+    if rolling:
+        raise ValueError("materials %s ask for rolling resistance (CohFrictMat.momentRotationLaw) but law=%r "
+                         "ignores it: use law='rolling'" % (', '.join(sorted(rolling)), law))
 
 
 def sceneShapes(O=None):
@@ -64,9 +100,13 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
 
     :param shapes: shape class names present (default: those of ``O.bodies``)
-    :param law: ``'frict'`` (FrictPhys + CundallStrack), ``'viscoelastic'`` or ``'hertz'``
+    :param law: ``'frict'`` (FrictPhys + CundallStrack), ``'viscoelastic'``, ``'hertz'``
         (YADE's Hertz–Mindlin with the radius of Hertz's elliptical contact, from the
-        curvature of both surfaces; not in periodic scenes); doc/contacts.md says which to choose
+        curvature of both surfaces; not in periodic scenes) or ``'rolling'`` (the linear law
+        of ``'frict'`` with rolling and twisting resistance limited by η × radius × |Fn|:
+        YADE's ``Law2_ScGeom6D_CohFrictPhys_CohesionMoment`` without cohesion, incremental
+        form, on ``ScGeom6D``; every material a ``CohFrictMat`` from
+        ``ellipack.deposit.grainMaterial(rolling=η)``); doc/contacts.md says which to choose
     :param accuracy: contact-solver preset of the ellipsoid functors (``'balanced'``,
         ``'exact'``: ``ellipack.scene.accuracies()``; cost and error in doc/kernel.md and
         doc/performance.md)
@@ -104,15 +144,20 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
                          % (sorted(unknown), sorted(_BOUND)))
     if not shapes & set(_DYNAMIC_SHAPES):
         raise ValueError('the scene has no ellipsoids or spheres (shapes: %s)' % sorted(shapes))
+    _checkMaterials(O, law)
     bounds = [getattr(_w, _BOUND[s])() for s in sorted(shapes)]
     geoms = []
     for (s1, s2), name in sorted(_GEOM.items(), key=lambda kv: kv[1]):
         if s1 in shapes and s2 in shapes:
+            if law == 'rolling':
+                name = _GEOM6D.get((s1, s2), name)
             f = getattr(_w, name)()
             if hasattr(f, 'accuracy'):
                 f.accuracy = accuracy
             if law == 'hertz' and hasattr(f, 'hertzRadii'):
                 f.hertzRadii = True
+            if law == 'rolling' and hasattr(f, 'scGeom6D'):
+                f.scGeom6D = True
             geoms.append(f)
     if law == 'hertz' and 'Ellipsoid' in shapes and O.periodic:
         raise ValueError("law='hertz' with ellipsoids needs a non-periodic scene: in periodic cells "
@@ -122,6 +167,8 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     if 'Ellipsoid' in shapes or spheres == 'matched':
         for k, v in opts.items():
             setattr(lawFunctor, k, v)
+    for k, v in _LAW_ALWAYS.get(law, {}).items():
+        setattr(lawFunctor, k, v)
     if spheres == 'matched' and 'Sphere' in shapes:
         for f in geoms:
             for attr in ('avoidGranularRatcheting', 'noRatch'):

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 
@@ -25,7 +25,9 @@ class Vibration:
     """Vertical (``axis``) sinusoidal vibration of the container (``VibrationEngine``):
     peak acceleration ``Gamma`` g, ``frequency`` [Hz], ``cycles`` (ramp of ``rampCycles``
     up and down included); after each layer (``perLayer``) and/or once at the end
-    (``final``)."""
+    (``final``). ``damping``: NewtonIntegrator's damping while the container vibrates
+    (None: the deposit's own ``damping``; numerical damping also damps the grains'
+    response to the shaking, doc/validation.md §3)."""
     Gamma: float = 1.5
     frequency: float = 60.
     cycles: float = 10.
@@ -33,6 +35,7 @@ class Vibration:
     perLayer: bool = False
     final: bool = True
     rampCycles: float = 2.
+    damping: Optional[float] = None
 
     def __post_init__(self):
         if not (math.isfinite(self.Gamma) and self.Gamma >= 0):
@@ -41,6 +44,8 @@ class Vibration:
         positive('Vibration.cycles', self.cycles)
         if not (0 <= self.rampCycles <= self.cycles / 2):
             raise ValueError('Vibration.rampCycles must be in [0, cycles/2], got %r' % (self.rampCycles,))
+        if self.damping is not None and not (isinstance(self.damping, (int, float)) and 0 <= self.damping < 1):
+            raise ValueError('Vibration.damping must be None or in [0, 1), got %r' % (self.damping,))
 
 
 @dataclass
