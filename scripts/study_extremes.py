@@ -65,7 +65,10 @@ PROTOCOL = {
     # linear law, E = 20 MPa: impacts of crossing needles (kn = E c, c the short semi-axis)
     # at ~0.4 m/s give v sqrt(m*/kn) ≈ 2.7 % of c; the box is 2 × the needle length so that
     # needles lie down instead of bridging between the walls
-    'needles': {'law': 'frict', 'young': 2e7, 'maxSteps': 400000,
+    # law 'rolling' (η = 0.3): prolate spheroids lying on their side roll down gentle grooves
+    # under the linear law; η = 0.3 held them (198 of 200 checks at rest over 100000 steps
+    # after rest), η = 0.1 less well (152 of 200); doc/validation.md, Extremes
+    'needles': {'law': 'rolling', 'young': 2e7, 'maxSteps': 400000,
                 # --law viscoelastic: YADE's ViscElMat, tc and en set kn and cn per pair of
                 # masses; mR (mRtype 1): torque -mR |Fn| (ω1 - ω2) at each contact (measured in
                 # YADE 2023.02a: proportional to the relative spin, i.e. viscous), which damps
@@ -76,14 +79,15 @@ PROTOCOL = {
                 # --law rolling: the linear law with a rolling and twisting resistance whose
                 # static limit η r |Fn| holds a needle lying in a groove of slope tan θ < η (the
                 # viscous mR only slows it, doc/validation.md, Extremes)
-                'rolling': 0.1},
+                'rolling': 0.3},
     # a 10 mm grain weighs 1000 small ones, and a small grain on the floor under big ones
     # has kn = E h_small: δ / s_min = F / (E s_min²) grows as (D/d)² against a monosized
     # pack. At 5 MPa a small grain under ~4.5 big-grain weights sat at 6.4 % (stopped run,
     # doc/results/extremes/sizes10_E5MPa_stopped.log); 20 MPa gives 1.6 % for that load
-    # --law rolling (η = 0.1): small prolate grains lying on their side are rollers under
-    # the linear law, and the big grains kept sinking on them (doc/validation.md, Extremes)
-    'sizes10': {'law': 'frict', 'young': 2e7, 'rolling': 0.1},
+    # law 'rolling' (η = 0.1): small prolate grains lying on their side are rollers under
+    # the linear law ('frict'), and the big grains kept sinking on them: not at rest after
+    # 675000 steps; with η = 0.1 at rest after 413000 (doc/validation.md, Extremes)
+    'sizes10': {'law': 'rolling', 'young': 2e7, 'rolling': 0.1},
 }
 
 
@@ -268,7 +272,33 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
     return row
 
 
-def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000, energy_every=0):
+def _hold(O, ids, steps, row, every=500):
+    """Keep stepping a packing found at rest for ``steps`` steps and check ``deposit``'s
+    final rest criterion every ``every`` steps (``--hold``): a rest that lasts passes at
+    every check. Records ``row['hold']``; returns (steps, at rest at every check)."""
+    from yade import utils
+    from ellipack.deposit import Stability
+    from ellipack.protocol import energy_scale, max_speed
+    st = Stability()
+    scale = energy_scale(O, ids)
+    checks = []
+    for k in range(steps // every):
+        O.run(every, True)
+        v, unb, ke = max_speed(O, ids), utils.unbalancedForce(), utils.kineticEnergy()
+        checks.append({'step': int(O.iter), 'max_speed': v, 'unbalanced_force': unb, 'kinetic_energy': ke,
+                       'at_rest': bool(v <= st.maxVelocity and unb <= st.unbalancedForce and ke <= st.kineticEnergy * scale)})
+    passed = sum(c['at_rest'] for c in checks)
+    row['hold'] = {'steps': len(checks) * every, 'checks': len(checks), 'checks_at_rest': passed,
+                   'max_speed_max': max(c['max_speed'] for c in checks), 'max_speed_end': checks[-1]['max_speed'],
+                   'unbalanced_force_max': max(c['unbalanced_force'] for c in checks),
+                   'kinetic_energy_end': checks[-1]['kinetic_energy'], 'series': checks}
+    print('hold: %d steps, at rest at %d of %d checks, max speed up to %.3g m/s (end %.3g), unbalanced force up to %.3g'
+          % (row['hold']['steps'], passed, len(checks), row['hold']['max_speed_max'], row['hold']['max_speed_end'],
+             row['hold']['unbalanced_force_max']), flush=True)
+    return len(checks) * every, passed == len(checks)
+
+
+def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000, energy_every=0, hold=False):
     """Continue the saved final scene of a run that ended not at rest (``--resume N``): the
     same engines (from the file) for at most ``max_steps`` more steps until the final rest
     criterion holds (``ellipack.protocol.settle``, final=True), then the same checks; the
@@ -300,7 +330,10 @@ def resume(name, seed, out, max_steps, diag_every=0, monitor_every=1000, energy_
     fs = [f for f in loop.geomDispatcher.functors if hasattr(f, 'nSolves')]
     before = {k: sum(int(getattr(f, k)) for f in fs) for k in row['counters']}
     t0 = time.time()
-    n, ok = settle(O, Stability(maxSteps=max_steps), ids, None, final=True, say=print)
+    if hold:
+        n, ok = _hold(O, ids, max_steps, row)
+    else:
+        n, ok = settle(O, Stability(maxSteps=max_steps), ids, None, final=True, say=print)
     after = {k: sum(int(getattr(f, k)) for f in fs) for k in row['counters']}
     smallest = row['smallest_semi_axis_m']
     nan, escaped = _nan_and_escaped(O, ids, box)
@@ -367,11 +400,16 @@ if __name__ == '__main__':
                     help='with --law rolling: rolling and twisting resistance coefficient (default: the case\'s PROTOCOL)')
     ap.add_argument('--resume', type=int, default=0, metavar='N',
                     help='continue the saved final scene of --case (not at rest) for at most N more steps')
+    ap.add_argument('--hold', action='store_true',
+                    help='with --resume N: step a packing found at rest N more steps and check the rest criterion '
+                    'every 500 steps (a rest that lasts)')
     ap.add_argument('--energy', type=int, default=0, metavar='N',
                     help='with --resume: print the energy account every N steps (ellipack.energy.EnergyBalance)')
     a = ap.parse_args()
     if a.case and a.resume:
-        resume(a.case, a.seed, a.out, a.resume, a.diag, energy_every=a.energy)
+        resume(a.case, a.seed, a.out, a.resume, a.diag, energy_every=a.energy, hold=a.hold)
+    elif a.hold or a.energy:
+        ap.error('--hold and --energy need --resume N')
     elif a.case:
         run(a.case, a.seed, a.out, a.diag, a.scale, a.young, a.law, rolling=a.rolling)
     if a.table or not a.case:
