@@ -11,7 +11,8 @@
 namespace yade {
 
 YADE_PLUGIN((EllipsoidIGeomFunctor)(Ig2_Ellipsoid_Ellipsoid_ScGeom)(Ig2_Sphere_Ellipsoid_ScGeom)(Ig2_Wall_Ellipsoid_ScGeom)(Ig2_Box_Ellipsoid_ScGeom)(
-        Ig2_Facet_Ellipsoid_ScGeom)(Ig2_Wall_Sphere_ScGeom6D));
+        Ig2_Facet_Ellipsoid_ScGeom)(Ig2_Ellipsoid_Ellipsoid_ScGeom6D)(Ig2_Sphere_Ellipsoid_ScGeom6D)(Ig2_Wall_Ellipsoid_ScGeom6D)(
+        Ig2_Box_Ellipsoid_ScGeom6D)(Ig2_Facet_Ellipsoid_ScGeom6D)(Ig2_Wall_Sphere_ScGeom6D));
 
 namespace kernel = ellipack::kernel;
 

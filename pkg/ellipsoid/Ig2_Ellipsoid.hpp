@@ -69,6 +69,9 @@ public:
 	Options optForced; // the same without the early exit on separation (force=True requests)
 
 	mutable EllipsoidSolveCounters counts;
+	// produce ScGeom6D (set by the *_ScGeom6D subclasses; not an attribute, so that the
+	// saved form of the ScGeom functors, and the scenes saved with them, stay as they were)
+	bool scGeom6D = false;
 
 	void postLoad(EllipsoidIGeomFunctor&);
 	//! options of a preset ('fast', 'balanced', 'exact'), overridden by tolerance/maxIterations when > 0;
@@ -134,7 +137,6 @@ public:
 		// ---- Hertz radii (HertzRadii.hpp) ----
 		((bool,hertzRadii,false,,"Fill :yref:`ScGeom.radius1`, :yref:`radius2<ScGeom.radius2>` from the curvature of both surfaces at the contact, once when the contact is created, so that :yref:`Ip2_FrictMat_FrictMat_MindlinPhys` (R = r1 r2/(r1 + r2)) gets the radius of Hertz's elliptical contact (Johnson, Contact Mechanics, ch. 4; containers count as flat), instead of the support distances every step. Set by ``ellipack.engines(law='hertz')``; doc/contacts.md."))
 		// ----
-		((bool,scGeom6D,false,,"Produce :yref:`ScGeom6D` (relative rotations tracked: :yref:`bending<ScGeom6D.bending>` and :yref:`twist<ScGeom6D.twist>` from the orientations at contact creation) instead of :yref:`ScGeom`, for laws with contact moments such as :yref:`Law2_ScGeom6D_CohFrictPhys_CohesionMoment` (rolling and twisting resistance). Set by ``ellipack.engines(law='rolling')``; doc/contacts.md."))
 		,
 		/*ctor*/ postLoad(*this);,
 		/*py*/ .add_property("nSolves",&EllipsoidIGeomFunctor::getSolves,"Contact solves since the last :yref:`resetCounters<EllipsoidIGeomFunctor.resetCounters>`.")
@@ -208,6 +210,31 @@ public:
 	DEFINE_FUNCTOR_ORDER_2D(Facet, Ellipsoid);
 };
 REGISTER_SERIALIZABLE(Ig2_Facet_Ellipsoid_ScGeom);
+
+/*! The same functors producing ScGeom6D (relative rotations tracked: bending and twist
+ * from the orientations at contact creation, ScGeom6D::precomputeRotations), for laws with
+ * contact moments such as Law2_ScGeom6D_CohFrictPhys_CohesionMoment; named as YADE's
+ * Ig2_Sphere_Sphere_ScGeom6D. Used by ellipack.engines(law='rolling'). */
+#define ELLIPACK_IG2_6D(Base, Shape1, Shape2)                                                                                                          \
+	class Base##6D : public Base {                                                                                                                 \
+	public:                                                                                                                                        \
+		YADE_CLASS_BASE_DOC_ATTRS_CTOR(Base##6D, Base,                                                                                         \
+		                               "As :yref:`" #Base "`, producing :yref:`ScGeom6D` (bending and twist since the contact was made: "   \
+		                               ":yref:`ScGeom6D.precomputeRotations`), for laws with contact moments such as "                      \
+		                               ":yref:`Law2_ScGeom6D_CohFrictPhys_CohesionMoment`. Used by ``ellipack.engines(law='rolling')``.", \
+		                               /*attrs*/, /*ctor*/ scGeom6D = true;);                                                               \
+		FUNCTOR2D(Shape1, Shape2);                                                                                                             \
+		DEFINE_FUNCTOR_ORDER_2D(Shape1, Shape2);                                                                                               \
+	};                                                                                                                                             \
+	REGISTER_SERIALIZABLE(Base##6D);
+
+// clang-format off
+ELLIPACK_IG2_6D(Ig2_Ellipsoid_Ellipsoid_ScGeom, Ellipsoid, Ellipsoid)
+ELLIPACK_IG2_6D(Ig2_Sphere_Ellipsoid_ScGeom, Sphere, Ellipsoid)
+ELLIPACK_IG2_6D(Ig2_Wall_Ellipsoid_ScGeom, Wall, Ellipsoid)
+ELLIPACK_IG2_6D(Ig2_Box_Ellipsoid_ScGeom, Box, Ellipsoid)
+ELLIPACK_IG2_6D(Ig2_Facet_Ellipsoid_ScGeom, Facet, Ellipsoid)
+// clang-format on
 
 /*! Wall–sphere ScGeom6D, which YADE does not have (it has Ig2_Sphere_Sphere_ScGeom6D,
  * Ig2_Box_Sphere_ScGeom6D, Ig2_Facet_Sphere_ScGeom6D): the geometry of YADE's

@@ -43,12 +43,9 @@ _GEOM = {('Ellipsoid', 'Ellipsoid'): 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
          ('Wall', 'Sphere'): 'Ig2_Wall_Sphere_ScGeom',
          ('Box', 'Sphere'): 'Ig2_Box_Sphere_ScGeom',
          ('Facet', 'Sphere'): 'Ig2_Facet_Sphere_ScGeom'}
-# the same with ScGeom6D, for laws with contact moments (law='rolling'); ellipack's
-# ellipsoid functors produce it with scGeom6D=True; Wall-Sphere is ellipack's (YADE has none)
-_GEOM6D = {('Sphere', 'Sphere'): 'Ig2_Sphere_Sphere_ScGeom6D',
-           ('Wall', 'Sphere'): 'Ig2_Wall_Sphere_ScGeom6D',
-           ('Box', 'Sphere'): 'Ig2_Box_Sphere_ScGeom6D',
-           ('Facet', 'Sphere'): 'Ig2_Facet_Sphere_ScGeom6D'}
+# the same producing ScGeom6D, for laws with contact moments (law='rolling'): YADE's for
+# spheres, ellipack's for ellipsoids and for Wall-Sphere (YADE has none)
+_GEOM6D = {k: v + '6D' for k, v in _GEOM.items()}
 _DYNAMIC_SHAPES = ('Ellipsoid', 'Sphere')
 
 
@@ -156,8 +153,6 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
                 f.accuracy = accuracy
             if law == 'hertz' and hasattr(f, 'hertzRadii'):
                 f.hertzRadii = True
-            if law == 'rolling' and hasattr(f, 'scGeom6D'):
-                f.scGeom6D = True
             geoms.append(f)
     if law == 'hertz' and 'Ellipsoid' in shapes and O.periodic:
         raise ValueError("law='hertz' with ellipsoids needs a non-periodic scene: in periodic cells "

@@ -79,3 +79,22 @@ def test_container_bodies_and_description(O):
     lo, hi = cyl.window(0.5, top=2.5)
     half = 1.5 / math.sqrt(2)
     assert lo == pytest.approx([1 - half, 2 - half, 1.0]) and hi == pytest.approx([1 + half, 2 + half, 2.0])
+
+
+def test_scene_saved_by_an_earlier_build_loads(O):
+    """YADE saves scenes as a binary archive of every attribute: a new attribute on a
+    functor class makes files saved before it unreadable. tests/data/scene_7ae905f.yade.gz
+    (three ellipsoids at rest on a wall, saved by the build of 7ae905f:
+    tests/data/make_scene_7ae905f.py) must load, hold its contacts and stay at rest."""
+    import os
+    src = os.environ.get('ELLIPACK_SOURCE_DIR', os.path.join(os.path.dirname(__file__), '..', '..'))
+    O.load(os.path.join(src, 'tests', 'data', 'scene_7ae905f.yade.gz'))
+    assert len(O.bodies) == 4
+    names = {type(f).__name__ for e in O.engines if type(e).__name__ == 'InteractionLoop' for f in e.geomDispatcher.functors}
+    assert 'Ig2_Wall_Ellipsoid_ScGeom' in names
+    assert sum(1 for i in O.interactions if i.isReal) == 3
+    z = [b.state.pos[2] for b in O.bodies if b.dynamic]
+    O.run(1000, True)
+    # resting on their smallest semi-axis (0.6 mm) at the static overlap
+    assert np.allclose([b.state.pos[2] for b in O.bodies if b.dynamic], z, rtol=0, atol=1e-9)
+    assert np.allclose(z, 0.6e-3, rtol=0, atol=1e-6)
