@@ -38,8 +38,10 @@ __version__ = _buildinfo.VERSION
 
 #: names of ellipack's YADE classes (all present in yade.wrapper once loaded)
 CLASSES = ('Bo1_Ellipsoid_Aabb', 'Ellipsoid', 'EllipsoidBoundGuard', 'EllipsoidIGeomFunctor',
-           'Ig2_Box_Ellipsoid_ScGeom', 'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Facet_Ellipsoid_ScGeom',
-           'Ig2_Sphere_Ellipsoid_ScGeom', 'Ig2_Wall_Ellipsoid_ScGeom', 'VibrationEngine')
+           'Ig2_Box_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom6D', 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
+           'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Facet_Ellipsoid_ScGeom', 'Ig2_Facet_Ellipsoid_ScGeom6D',
+           'Ig2_Sphere_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom6D', 'Ig2_Wall_Ellipsoid_ScGeom',
+           'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D', 'VibrationEngine')
 if getattr(_buildinfo, 'HAVE_GL', False):      # built with YADE's OpenGL view (doc/view.md)
     CLASSES = tuple(sorted(CLASSES + ('Gl1_Ellipsoid',)))
 

@@ -39,7 +39,11 @@ def test_classes_registered_in_yade():
     assert set(ellipack.CLASSES) == {'Ellipsoid', 'Bo1_Ellipsoid_Aabb', 'EllipsoidIGeomFunctor',
                                      'Ig2_Ellipsoid_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom',
                                      'Ig2_Wall_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom',
-                                     'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine', 'EllipsoidBoundGuard'} | (
+                                     'Ig2_Facet_Ellipsoid_ScGeom', 'VibrationEngine', 'EllipsoidBoundGuard',
+                                     # the same producing ScGeom6D (law='rolling'), and Wall-Sphere's
+                                     'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Sphere_Ellipsoid_ScGeom6D',
+                                     'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Box_Ellipsoid_ScGeom6D',
+                                     'Ig2_Facet_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D'} | (
                                          {'Gl1_Ellipsoid'} if ellipack._buildinfo.HAVE_GL else set())
 
 
