@@ -185,7 +185,8 @@ def test_exported_accuracies_are_what_the_functors_accept(O):
     names = ellipack._ellipack.ACCURACIES
     assert isinstance(names, tuple) and len(names) == len(set(names)) >= 1
     assert 'balanced' in names          # the functors' default
-    functors = [getattr(wrapper, n)() for n in ellipack.CLASSES if n.startswith('Ig2_')]
+    functors = [getattr(wrapper, n)() for n in ellipack.CLASSES if n.startswith('Ig2_') and 'Ellipsoid' in n]
+    assert len(functors) == 10          # five shape pairs, each with ScGeom and ScGeom6D
     assert functors and all(f.accuracy == 'balanced' for f in functors)
     for f in functors:
         for n in names:
