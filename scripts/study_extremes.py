@@ -172,6 +172,12 @@ def diag():
     print(msg, flush=True)
 
 
+def _with_material(mix, make):
+    """The same mixture with each family's material ``make()`` (a new one per family)."""
+    from ellipack.deposit import Family, Mixture
+    return Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=make()) for f in mix.families])
+
+
 def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_every=1000, rolling=None):
     import numpy as np
     import ellipack
@@ -184,7 +190,7 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
     young = proto['young'] if young is None else (young or None)
     law = proto['law'] if law is None else law
     wallMaterial, timeStep, visc = None, None, None
-    from ellipack.deposit import DEFAULT_DENSITY, DEFAULT_FRICTION, Family, Mixture, grainMaterial
+    from ellipack.deposit import DEFAULT_DENSITY, DEFAULT_FRICTION, grainMaterial
     if law == 'viscoelastic':
         # YADE's ViscElMat: contact time tc and restitution en set kn, cn per pair of masses;
         # mR (mRtype 1) resists the relative rotation at each contact
@@ -194,19 +200,15 @@ def run(name, seed, out, diag_every=0, scale=1.0, young=None, law=None, monitor_
         def vmat(label=''):
             return ViscElMat(tc=visc['tc'], en=visc['en'], et=1.0, mR=visc['mR'], mRtype=1, density=DEFAULT_DENSITY,
                              frictionAngle=math.atan(DEFAULT_FRICTION), label=label)
-        mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=vmat()) for f in mix.families])
+        mix = _with_material(mix, vmat)
         wallMaterial, timeStep, young = vmat('walls'), visc['dtFraction'] * visc['tc'], None
-    elif law == 'rolling':
-        # CohFrictMat without cohesion: rolling and twisting resistance η r |Fn| (engines(law='rolling'))
-        rolling = proto.get('rolling', 0.1) if rolling is None else rolling
+    elif law == 'rolling' or young:
         kw = {'young': young} if young else {}
-        mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=grainMaterial(rolling=rolling, **kw))
-                       for f in mix.families])
-        wallMaterial = grainMaterial(rolling=rolling, label='walls', **kw)
-    elif young:
-        mix = Mixture([Family(f.name, f.volumeFraction, f.diameter, f.shape, material=grainMaterial(young=young))
-                       for f in mix.families])
-        wallMaterial = grainMaterial(young=young, label='walls')
+        if law == 'rolling':
+            # CohFrictMat without cohesion: rolling and twisting resistance η r |Fn| (engines(law='rolling'))
+            rolling = kw['rolling'] = proto.get('rolling', 0.1) if rolling is None else rolling
+        mix = _with_material(mix, lambda: grainMaterial(**kw))
+        wallMaterial = grainMaterial(label='walls', **kw)
     import study_extremes               # the module the PyRunners import (this file may run as __main__)
     monitor = study_extremes.MONITOR = OverlapMonitor()
     counters = {'nSolves': 0, 'nNotConverged': 0, 'nDegenerate': 0, 'nIterations': 0}

@@ -16,6 +16,17 @@ YADE_PLUGIN((EllipsoidIGeomFunctor)(Ig2_Ellipsoid_Ellipsoid_ScGeom)(Ig2_Sphere_E
 
 namespace kernel = ellipack::kernel;
 
+namespace {
+	// unit normal of a wall towards the grain, as Ig2_Wall_Sphere_ScGeom takes it: along the
+	// wall's axis, on the side of the grain's centre (signed distance dist) for sense 0
+	Vector3r wallNormal(const Wall& wall, Real dist)
+	{
+		Vector3r n = Vector3r::Zero();
+		n[wall.axis] = wall.sense == 0 ? (dist > 0 ? 1. : -1.) : (wall.sense > 0 ? 1. : -1.);
+		return n;
+	}
+}
+
 EllipsoidIGeomFunctor::Options EllipsoidIGeomFunctor::makeOptions(const string& acc, Real tol, int maxIt, const string& who)
 {
 	kernel::Accuracy a;
@@ -227,8 +238,7 @@ bool Ig2_Wall_Ellipsoid_ScGeom::go(
 	const Ellipsoid::Prepared& q    = E->preparedAt(state2.ori, local);
 	const int                  ax   = wall->axis;
 	const Real                 dist = c2[ax] - state1.pos[ax];
-	Vector3r                   n    = Vector3r::Zero();
-	n[ax]                           = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
+	const Vector3r             n    = wallNormal(*wall, dist);
 	// a candidate apart: no result to build (the same test as fill's on the closed form)
 	if (!c->isReal() && !force && kernel::distanceLowerBound(n, Vector3r(c2 - state1.pos), Real(0), kernel::supportDistance(q.M_W, n)) > 0) return false;
 	const Result r = kernel::contactPlaneEllipsoid(state1.pos, n, c2, q);
@@ -314,9 +324,8 @@ bool Ig2_Wall_Sphere_ScGeom6D::go(
 	// along the axis, towards the sphere for a two-sided wall (sense 0)
 	Vector3r contactPoint = state2.pos + shift2;
 	contactPoint[ax]      = state1.pos[ax];
-	Vector3r n            = Vector3r::Zero();
-	n[ax]                 = wall->sense == 0 ? (dist > 0 ? 1. : -1.) : (wall->sense > 0 ? 1. : -1.);
-	const bool isNew      = !c->geom || !dynamic_cast<ScGeom6D*>(c->geom.get());
+	const Vector3r n      = wallNormal(*wall, dist);
+	const bool     isNew  = !c->geom || !dynamic_cast<ScGeom6D*>(c->geom.get());
 	if (isNew) c->geom = shared_ptr<ScGeom6D>(new ScGeom6D());
 	ScGeom6D& g        = static_cast<ScGeom6D&>(*c->geom);
 	g.radius1          = radius;
@@ -328,12 +337,6 @@ bool Ig2_Wall_Sphere_ScGeom6D::go(
 	return true;
 }
 
-bool Ig2_Wall_Sphere_ScGeom6D::goReverse(
-        const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2, const bool& force,
-        const shared_ptr<Interaction>& c)
-{
-	c->swapOrder();
-	return go(cm2, cm1, state2, state1, -shift2, force, c);
-}
+ELLIPACK_IG2_GO_REVERSE(Ig2_Wall_Sphere_ScGeom6D)
 
 } // namespace yade

@@ -147,7 +147,7 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     for (s1, s2), name in sorted(_GEOM.items(), key=lambda kv: kv[1]):
         if s1 in shapes and s2 in shapes:
             if law == 'rolling':
-                name = _GEOM6D.get((s1, s2), name)
+                name = _GEOM6D[(s1, s2)]
             f = getattr(_w, name)()
             if hasattr(f, 'accuracy'):
                 f.accuracy = accuracy
