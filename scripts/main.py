@@ -11,7 +11,9 @@ Run with ``bash scripts/main.sh`` (builds first) or
 each comparison differs only in shape; ``yade``: plain YADE spheres); each row says which.
 ``--size large``: case (a) at scale 4.1 (~10 200 grains; scale 4 gives 9 970) with its spheres, in
 ``out/large`` (the same as ``--scale 4.1 --cases a --out out/large``); each layer's
-progress line ends with an ETA of the run (doc/scale.md).
+progress line ends with an ETA of the run (doc/scale.md). ``--dt-safety K``: O.dt = K ×
+``ellipack.criticalTimeStep()`` (default 0.3); 0.6 halves the steps, at a cost in accuracy
+measured in case (a) (doc/scale.md §1, ``scripts/study_dt_safety.py``).
 The four deposits (two cases × ellipsoids/spheres) are independent YADE runs: they go
 to ``--jobs`` worker processes (default: the number of CPUs), one thread each, longest
 first, so that each run is deterministic (one thread: a fixed summation order) and both
@@ -70,6 +72,8 @@ VIBRATION = Vibration(Gamma=1.5, frequency=60., cycles=8, rampCycles=2, perLayer
 #: steps between frames of the VTK time series <out>/<case>/<kind>/series/grains.pvd (~50 per run)
 RECORD_EVERY = 2000
 STABILITY = Stability()
+#: O.dt = DT_SAFETY × ellipack.criticalTimeStep() (deposit's default)
+DT_SAFETY = 0.3
 
 
 def pictures(key, kind, c, snap, summ, d):
@@ -125,7 +129,7 @@ def motion_pictures(key, kind, d, dmax):
     return jobs
 
 
-def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
+def run_case(key, c, spheres, outdir, seed, sphereMode='matched', dtSafety=DT_SAFETY):
     """Deposit, analyse and write one run; returns its row (``picture_failures``: the
     pictures and plots that failed)."""
     kind = 'spheres' if spheres else 'ellipsoids'
@@ -138,7 +142,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
     # wall contacts counting (the analysis defaults for frictional packs)
     pk = depositAndAnalyse(c['mixture'], c['container'], c['targetHeight'], c['layerThickness'], seed=seed,
                            vibration=VIBRATION, stability=STABILITY, spheres=sphereMode if spheres else False, O=O,
-                           measureStepCost=True,
+                           measureStepCost=True, dtSafety=dtSafety,
                            progress=lambda s: print('  ' + s, flush=True),
                            record=Recorder(os.path.join(d, 'series'), every=RECORD_EVERY))
     res, snap, summ = pk.result, pk.snapshot, pk.summary
@@ -151,7 +155,7 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
     row = {'case': key, 'kind': kind, 'sphere_mode': res.sphereMode, 'n_grains': snap.n_grains, 'phi': summ['packing_fraction'],
            'void_ratio': summ['void_ratio'], 'Z': co['Z'], 'Z_all': co['Z_all'], 'rattlers': co['rattler_fraction'],
            'S_orientation': summ['orientation']['S'], 'height_m': res.layers[-1]['height'] if res.layers else None,
-           'steps': res.steps, 'dt_s': res.timings['dt'], 'at_rest': res.atRest,
+           'steps': res.steps, 'dt_s': res.timings['dt'], 'dt_safety': dtSafety, 'at_rest': res.atRest,
            'wall_deposit_s': pk.wall_s, 'wall_total_s': None, 'step_cost_s': pk.step_cost_s,
            'cpu_deposit_s': cpu_deposit, 'cpu_total_s': None,
            'picture_failures': None}
@@ -173,9 +177,10 @@ def run_case(key, c, spheres, outdir, seed, sphereMode='matched'):
     return row
 
 
-#: named sizes: the defaults they give to --scale, --cases, --out
-SIZES = {'main': {'scale': float(os.environ.get('ELLIPACK_MAIN_SCALE', 1.0)), 'cases': 'a,b', 'out': 'out/main'},
-         'large': {'scale': 4.1, 'cases': 'a', 'out': 'out/large'}}
+#: named sizes: the defaults they give to --scale, --cases, --out, --dt-safety
+SIZES = {'main': {'scale': float(os.environ.get('ELLIPACK_MAIN_SCALE', 1.0)), 'cases': 'a,b', 'out': 'out/main',
+                  'dt_safety': DT_SAFETY},
+         'large': {'scale': 4.1, 'cases': 'a', 'out': 'out/large', 'dt_safety': DT_SAFETY}}
 
 #: exit status of a worker whose numbers are written but a picture or plot failed
 PICTURES_FAILED = 3
@@ -215,7 +220,8 @@ def run_workers(tasks, args):
             if os.path.exists(os.path.join(d, 'row.json')):
                 os.remove(os.path.join(d, 'row.json'))        # no stale numbers from an earlier run
             cmd = [sys.executable, os.path.abspath(__file__), '--worker', '--out', args.out, '--cases', key,
-                   '--scale', repr(args.scale), '--seed', str(args.seed), '--sphere-mode', args.sphere_mode] + \
+                   '--scale', repr(args.scale), '--seed', str(args.seed), '--sphere-mode', args.sphere_mode,
+                   '--dt-safety', repr(args.dt_safety)] + \
                 (['--spheres'] if spheres else [])
             proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env,
                                     stdin=subprocess.DEVNULL)
@@ -249,6 +255,9 @@ def main(argv=None):
     ap.add_argument('--out', default=None, help='output folder (default out/main; --size large: out/large)')
     ap.add_argument('--cases', default=None, help='comma-separated cases (default a,b; --size large: a)')
     ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--dt-safety', type=float, default=None,
+                    help='O.dt = this x ellipack.criticalTimeStep() (default %g). 0.6 halves the steps of case (a) '
+                         'and lowers its ellipsoids\' Z by 0.6 %%: doc/scale.md §1' % DT_SAFETY)
     ap.add_argument('--no-spheres', action='store_true')
     ap.add_argument('--sphere-mode', choices=('matched', 'yade'), default='matched',
                     help="the comparison spheres: 'matched' (default: treated as the ellipsoids are) or 'yade'")
@@ -262,6 +271,8 @@ def main(argv=None):
             setattr(args, k, v)
     if not (args.scale > 0):
         ap.error('--scale must be > 0, got %r' % args.scale)
+    if not (0 < args.dt_safety <= 1):
+        ap.error('--dt-safety must be in (0, 1], got %r' % args.dt_safety)
     cs = cases(args.scale)
     keys = args.cases.split(',')
     unknown = [k for k in keys if k not in cs]
@@ -271,13 +282,13 @@ def main(argv=None):
         ap.error('--jobs must be >= 0')
     os.makedirs(args.out, exist_ok=True)
     if args.worker:
-        row = run_case(keys[0], cs[keys[0]], args.spheres, args.out, args.seed, args.sphere_mode)
+        row = run_case(keys[0], cs[keys[0]], args.spheres, args.out, args.seed, args.sphere_mode, args.dt_safety)
         return PICTURES_FAILED if row['picture_failures'] else 0
     t0 = time.time()
     # longest first: all ellipsoid runs before the (cheaper) sphere runs
     tasks = [(k, False) for k in keys] + ([] if args.no_spheres else [(k, True) for k in keys])
     if args.jobs == 0:
-        rows = [run_case(k, cs[k], sph, args.out, args.seed, args.sphere_mode) for k, sph in tasks]
+        rows = [run_case(k, cs[k], sph, args.out, args.seed, args.sphere_mode, args.dt_safety) for k, sph in tasks]
         failed = ['%s %s: pictures or plots failed' % (r['case'], r['kind']) for r in rows if r['picture_failures']]
     else:
         rows, failed = run_workers(tasks, args)
@@ -304,16 +315,16 @@ def main(argv=None):
     print('total wall time %.1f s' % total)
     meta = {'date': time.strftime('%Y-%m-%d %H:%M:%S UTC', time.gmtime()), 'machine': platform.node(),
             'cpus': os.cpu_count(), 'OMP_NUM_THREADS': os.environ.get('OMP_NUM_THREADS'),
-            'size': args.size, 'scale': args.scale, 'seed': args.seed, 'jobs': args.jobs, 'total_wall_s': total,
+            'size': args.size, 'scale': args.scale, 'seed': args.seed, 'dt_safety': args.dt_safety, 'jobs': args.jobs, 'total_wall_s': total,
             'sphere_mode': None if args.no_spheres else args.sphere_mode,
             'vibration': VIBRATION.__dict__, 'stability': STABILITY.__dict__}
     analysis.write_json({'meta': meta, 'rows': rows, 'ratios': ratios, 'failures': failed},
                         os.path.join(args.out, 'results.json'))
     with open(os.path.join(args.out, 'results.md'), 'w') as fh:
         fh.write('# ellipack main job\n\n%s, %s, %d CPUs, %d worker processes, size %s, scale %g, seed %d, '
-                 'total %.1f s\n\n%s\n\n'
-                 % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.size, args.scale, args.seed, total,
-                    table))
+                 'dt-safety %g, total %.1f s\n\n%s\n\n'
+                 % (meta['date'], meta['machine'], meta['cpus'], args.jobs, args.size, args.scale, args.seed,
+                    args.dt_safety, total, table))
         for k, v in ratios.items():
             fh.write('* case %s: per-step cost ellipsoids/spheres %.2f, deposition wall-time ratio %.2f\n'
                      % (k, v['step_cost_ratio'], v['wall_time_ratio']))
