@@ -192,8 +192,11 @@ def one(a):
     coll = [e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider'][0]
     guard = [e for e in O.engines if e.__class__.__name__ == 'EllipsoidBoundGuard']
     c0, g0 = coll.numAction, (guard[0].nTriggered if guard else 0)
+    # O.step() in a loop, not O.run(n, True): YADE's wait polls every 40 ms, which would
+    # quantise the wall time of the window (doc/performance.md)
     t, c = time.perf_counter(), time.process_time()
-    O.run(a.steps, True)
+    for _ in range(a.steps):
+        O.step()
     wall, cpu = time.perf_counter() - t, time.process_time() - c
     O.timingEnabled = False
     if a.save:

@@ -233,9 +233,7 @@ def run_one(a):
     steps = a.until_rest or a.steps
     while done < steps:
         stop = min([steps] + [c for c in checkpoints if c > done] + [(done // a.check + 1) * a.check])
-        t = time.perf_counter()
-        O.run(stop - done, True)
-        seconds += time.perf_counter() - t
+        seconds += timed_steps(O, stop - done)[0]
         done = stop
         if done % a.check == 0:
             candidates.append(len(O.interactions))
@@ -293,6 +291,16 @@ def state_shape(variant):
     return 'spheres' if shape.startswith('spheres') else shape
 
 
+def timed_steps(O, n):
+    """Run n steps with O.step() and return (wall, CPU) seconds. Not O.run(n, True): its
+    wait polls every 40 ms (YADE's pyOmega::wait), which quantises a window's wall time in
+    40 ms steps (a 300-step window of 1000 spheres is 3 such quanta)."""
+    w, c = time.perf_counter(), time.process_time()
+    for _ in range(n):
+        O.step()
+    return time.perf_counter() - w, time.process_time() - c
+
+
 def run_prepare(a):
     """Pour one shape for --steps steps (Balanced for ellipsoids) and save the state."""
     import ellipack  # noqa: F401
@@ -321,10 +329,9 @@ def run_window(a):
         f.resetCounters()
     coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
     runs0 = coll.numAction
-    t = time.perf_counter()
-    O.run(a.steps, True)
-    seconds = time.perf_counter() - t
-    out = {'variant': a.one, 'steps': a.steps, 'seconds': seconds, 'secondsPerStep': seconds / a.steps, 'colliderRuns': coll.numAction - runs0,
+    seconds, cpu = timed_steps(O, a.steps)
+    out = {'variant': a.one, 'steps': a.steps, 'seconds': seconds, 'secondsPerStep': seconds / a.steps,
+           'cpuSecondsPerStep': cpu / a.steps, 'colliderRuns': coll.numAction - runs0,
            'interactions': len(O.interactions), 'real': O.interactions.countReal()}
     f = ig2_functors(O)
     if f:
