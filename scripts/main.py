@@ -256,8 +256,8 @@ def main(argv=None):
     ap.add_argument('--cases', default=None, help='comma-separated cases (default a,b; --size large: a)')
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--dt-safety', type=float, default=None,
-                    help='O.dt = this x ellipack.criticalTimeStep() (default %g). 0.6 halves the steps of case (a) '
-                         'and lowers its ellipsoids\' Z by 0.6 %%: doc/scale.md §1' % DT_SAFETY)
+                    help='O.dt = this x ellipack.criticalTimeStep() (default %g). 0.6 halves the steps; what it does '
+                         'to phi and Z of case (a): doc/scale.md §1' % DT_SAFETY)
     ap.add_argument('--no-spheres', action='store_true')
     ap.add_argument('--sphere-mode', choices=('matched', 'yade'), default='matched',
                     help="the comparison spheres: 'matched' (default: treated as the ellipsoids are) or 'yade'")

@@ -2,7 +2,7 @@
 ``dtSafety`` (O.dt = dtSafety × ``ellipack.criticalTimeStep()``), the same seeds at
 each, ellipsoids and their spheres; mean ± standard error over seeds and the
 difference to the smallest dtSafety paired by seed (the same seed places the same first
-layer). doc/scale.md §1 has the table; ``--size large`` uses dtSafety 0.6 because of it.
+layer). doc/scale.md §1 has the table, the measured cost of ``main.py --dt-safety``.
 
   /usr/bin/python3 scripts/study_dt_safety.py run --out out/dt_safety [--scale 0.5] [--seeds 1-8] [--dt 0.3,0.6] [--jobs 2]
   /usr/bin/python3 scripts/study_dt_safety.py table out/dt_safety [--json FILE]
