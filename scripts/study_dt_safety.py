@@ -20,7 +20,7 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
-import numpy as np
+from ellipack.validation import mean_se  # YADE-free
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 QUANTITIES = ('phi', 'void_ratio', 'Z', 'Z_all', 'S_orientation', 'steps', 'cpu_deposit_s')
@@ -58,11 +58,6 @@ def run(a):
         rcs = list(pool.map(one, tasks))
     table(a.out, None)
     return 1 if any(rc not in (0, 3) for rc in rcs) else 0    # 3: numbers written, a picture failed
-
-
-def mean_se(x):
-    x = np.asarray(x, float)
-    return float(x.mean()), (float(x.std(ddof=1) / np.sqrt(len(x))) if len(x) > 1 else float('nan')), len(x)
 
 
 def table(out, json_path):
