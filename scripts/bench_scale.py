@@ -194,10 +194,8 @@ def one(a):
     c0, g0 = coll.numAction, (guard[0].nTriggered if guard else 0)
     # O.step() in a loop, not O.run(n, True): YADE's wait polls every 40 ms, which would
     # quantise the wall time of the window (doc/performance.md)
-    t, c = time.perf_counter(), time.process_time()
-    for _ in range(a.steps):
-        O.step()
-    wall, cpu = time.perf_counter() - t, time.process_time() - c
+    from ellipack.protocol import timedSteps
+    wall, cpu = timedSteps(O, a.steps)
     O.timingEnabled = False
     if a.save:
         O.save(a.save)

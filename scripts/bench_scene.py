@@ -221,6 +221,7 @@ def packing(O):
 def run_one(a):
     """One timed run of one variant (fresh process); prints its JSON as the last line."""
     import ellipack  # noqa: F401
+    from ellipack.protocol import timedSteps   # O.step() windows (O.run's 40 ms wait poll quantises them)
     from yade import O
     ids = build(a.one, a.grains, a.seed, a.dt)
     scale = sum(O.bodies[i].state.mass for i in ids) * 9.81 * D_EQ
@@ -233,7 +234,7 @@ def run_one(a):
     steps = a.until_rest or a.steps
     while done < steps:
         stop = min([steps] + [c for c in checkpoints if c > done] + [(done // a.check + 1) * a.check])
-        seconds += timed_steps(O, stop - done)[0]
+        seconds += timedSteps(O, stop - done)[0]
         done = stop
         if done % a.check == 0:
             candidates.append(len(O.interactions))
@@ -291,16 +292,6 @@ def state_shape(variant):
     return 'spheres' if shape.startswith('spheres') else shape
 
 
-def timed_steps(O, n):
-    """Run n steps with O.step() and return (wall, CPU) seconds. Not O.run(n, True): its
-    wait polls every 40 ms (YADE's pyOmega::wait), which quantises a window's wall time in
-    40 ms steps (a 300-step window of 1000 spheres is 3 such quanta)."""
-    w, c = time.perf_counter(), time.process_time()
-    for _ in range(n):
-        O.step()
-    return time.perf_counter() - w, time.process_time() - c
-
-
 def run_prepare(a):
     """Pour one shape for --steps steps (Balanced for ellipsoids) and save the state."""
     import ellipack  # noqa: F401
@@ -321,6 +312,7 @@ def run_window(a):
     """Load a saved state, make it the variant, run --warmup steps, then time --steps
     steps; prints the JSON of the timed window as the last line."""
     import ellipack  # noqa: F401
+    from ellipack.protocol import timedSteps
     from yade import O
     O.load(a.load)
     configure(O, a.one)
@@ -329,7 +321,7 @@ def run_window(a):
         f.resetCounters()
     coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
     runs0 = coll.numAction
-    seconds, cpu = timed_steps(O, a.steps)
+    seconds, cpu = timedSteps(O, a.steps)
     out = {'variant': a.one, 'steps': a.steps, 'seconds': seconds, 'secondsPerStep': seconds / a.steps,
            'cpuSecondsPerStep': cpu / a.steps, 'colliderRuns': coll.numAction - runs0,
            'interactions': len(O.interactions), 'real': O.interactions.countReal()}

@@ -11,6 +11,7 @@ import numpy as np
 
 from . import analysis, scene
 from .deposit import DepositResult, deposit
+from .protocol import timedSteps
 from .snapshot import Snapshot
 
 __all__ = ['Packing', 'depositAndAnalyse', 'stepCost', 'sphereMode', 'COMPARISON_SPHERES']
@@ -30,14 +31,9 @@ class Packing:
 
 
 def stepCost(O, n=1000, repeats=3):
-    """Wall time of one step of the scene ``O`` [s]: median of ``repeats`` runs of
-    ``n`` steps (they advance the scene)."""
-    ts = []
-    for _ in range(repeats):
-        t = time.time()
-        O.run(n, True)
-        ts.append((time.time() - t) / n)
-    return float(np.median(ts))
+    """Wall time of one step of the scene ``O`` [s]: median of ``repeats`` windows of
+    ``n`` steps (:func:`ellipack.protocol.timedSteps`; they advance the scene)."""
+    return float(np.median([timedSteps(O, n)[0] / n for _ in range(repeats)]))
 
 
 #: how the comparison spheres of the pipeline and the studies are treated when asked for

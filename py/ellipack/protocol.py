@@ -4,6 +4,7 @@ and the settling loop that runs a YADE scene until the stability criterion holds
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from typing import Optional, Sequence
 
@@ -12,7 +13,7 @@ import numpy as np
 from ._checks import positive
 from .geometry import equivalent_diameter
 
-__all__ = ['Vibration', 'Stability', 'settle', 'DEFAULT_DAMPING', 'GRAVITY']
+__all__ = ['Vibration', 'Stability', 'settle', 'runSteps', 'timedSteps', 'DEFAULT_DAMPING', 'GRAVITY']
 
 #: NewtonIntegrator's numerical damping during deposition
 DEFAULT_DAMPING = 0.3
@@ -87,6 +88,22 @@ def energy_scale(O, ids):
     return m * GRAVITY * d
 
 
+def runSteps(O, n):
+    """Advance the scene ``O`` by ``n`` steps in this thread (``O.step()``; the same
+    arithmetic as ``O.run(n, True)``). ``O.run(n, True)`` returns through YADE's
+    ``pyOmega::wait``, which polls every 40 ms: a run of n steps then ends up to 40 ms
+    after its last step, and a timed window comes out in 40 ms quanta."""
+    for _ in range(int(n)):
+        O.step()
+
+
+def timedSteps(O, n):
+    """:func:`runSteps` of ``n`` steps; returns (wall, CPU time of this process) [s]."""
+    w, c = time.perf_counter(), time.process_time()
+    runSteps(O, n)
+    return time.perf_counter() - w, time.process_time() - c
+
+
 def settle(O, stability, ids, vibration=None, final=False, say=None):
     """Run the scene ``O`` by ``stability.checkEvery`` steps until the grains ``ids``
     are stable (and the ``vibration`` engine, if any, has finished); with ``final``
@@ -97,7 +114,7 @@ def settle(O, stability, ids, vibration=None, final=False, say=None):
     n = 0
     scale = energy_scale(O, ids)
     while n < stability.maxSteps:
-        O.run(stability.checkEvery, True)
+        runSteps(O, stability.checkEvery)
         n += stability.checkEvery
         if vibration is not None and not vibration.finished:
             continue

@@ -39,6 +39,27 @@ def test_same_seed_same_packing(O):
     assert len(c) != len(a) or not np.allclose(a, c)
 
 
+def test_runSteps_is_O_run_without_the_wait(O):
+    """settle() and the step timings advance the scene with protocol.runSteps (O.step()
+    in this thread) instead of O.run(n, True), whose return waits on YADE's 40 ms poll:
+    the same n steps from the same state must give bitwise the state O.run gives."""
+    from ellipack.protocol import runSteps, timedSteps
+    run_tiny(O, stability=Stability(maxSteps=500))      # grains still falling
+    O.saveTmp('moving')
+    O.loadTmp('moving')
+    it = O.iter
+    O.run(300, True)
+    a = np.hstack([positions(O), [list(b.state.vel) for b in O.bodies if b.dynamic]])
+    O.loadTmp('moving')
+    runSteps(O, 300)
+    b = np.hstack([positions(O), [list(b.state.vel) for b in O.bodies if b.dynamic]])
+    assert O.iter == it + 300
+    assert np.abs(a[:, 7:]).max() > 0.01        # a moving scene, not a trivial one
+    assert np.array_equal(a, b)
+    wall, cpu = timedSteps(O, 10)
+    assert O.iter == it + 310 and wall > 0 and cpu > 0
+
+
 def test_checkpoint_resume_equals_uninterrupted(O, tmp_path):
     run_tiny(O, checkpointDir=str(tmp_path / 'full'))
     full = positions(O)
