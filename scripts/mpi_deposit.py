@@ -54,15 +54,29 @@ def run_loaded(args):
     if not args.serial:
         from ellipack import mpi
         rank, size = mpi.rank(), mpi.size()
+    from ellipack.protocol import GRAVITY, runSteps
     t0 = time.time()
     if rank == 0:
         O.load(args.load)
     check = None
+    # the stability criterion's figures after the first step and at the end: as settle()
+    # computes them serially, and as the distributed settle() does (sums over the grains
+    # each worker owns, before the merge)
+    stab, chunks = [], [1, args.steps - 1] if args.steps > 1 else [args.steps]
     if args.serial:
-        O.run(args.steps, True)
+        from yade import utils
+        for n in chunks:
+            runSteps(O, n)
+            stab.append([utils.unbalancedForce(), utils.kineticEnergy(),
+                         max((b.state.vel.norm() for b in O.bodies if b is not None and b.dynamic), default=0.)])
     else:
-        check = mpi.run(args.steps, split=mpi.columns if args.split == 'columns' else mpi.stripes,
-                        reallocate=args.reallocate)
+        # mpi.run's steps
+        sess = mpi.Session(mpi.columns if args.split == 'columns' else mpi.stripes, args.reallocate)
+        sess.begin(*sess.collective(lambda: mpi.grain_extent(O)))
+        for n in chunks:
+            sess.run(n)
+            stab.append(list(sess.sums((0., 0., -GRAVITY))[:3]))
+        check = sess.end()
     wall = time.time() - t0
     if rank != 0:
         return
@@ -71,6 +85,7 @@ def run_loaded(args):
     snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
     files.write_json({'ranks': size, 'serial': bool(args.serial), 'from': args.load, 'steps': args.steps,
                       'wall_time_s': wall, 'n_grains': snap.n_grains, 'check': check,
+                      'stability': [dict(zip(('unbalancedForce', 'kineticEnergy', 'maxSpeed'), x)) for x in stab],
                       'real_interactions': O.interactions.countReal()}, os.path.join(args.out, 'summary.json'))
     print('mpi_deposit --from: %d ranks, %d grains, %d steps, %.1f s -> %s'
           % (size, snap.n_grains, args.steps, wall, args.out), flush=True)

@@ -39,8 +39,8 @@ import time
 
 import numpy as np
 
-__all__ = ['deposit', 'run', 'Session', 'columns', 'stripes', 'mpi_engines', 'stability_sums', 'rank', 'size',
-           'MpiDepositResult']
+__all__ = ['deposit', 'run', 'Session', 'grain_extent', 'columns', 'stripes', 'mpi_engines', 'stability_sums',
+           'rank', 'size', 'MpiDepositResult']
 
 
 def _mpy():
@@ -164,7 +164,7 @@ class MpiDepositResult:
 def __getattr__(name):
     # Session and run live in ellipack.mpisession (which imports the helpers above):
     # loaded on first use, so that either module can be imported first
-    if name in ('Session', 'run', '_configure'):
+    if name in ('Session', 'run', 'grain_extent', '_configure'):
         from . import mpisession
         return getattr(mpisession, name)
     raise AttributeError('module %r has no attribute %r' % (__name__, name))

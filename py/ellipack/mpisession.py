@@ -15,7 +15,7 @@ import numpy as np
 from .mpi import (_mpy, _omega, _shape_key, _worker_vibration, columns, mpi_engines,  # noqa: F401
                   stability_sums)
 
-__all__ = ['Session', 'run']
+__all__ = ['Session', 'run', 'grain_extent']
 
 
 def _configure(mp, reallocate):
@@ -202,18 +202,19 @@ class Session:
         return c if self.master else None
 
 
+def grain_extent(O):
+    """Horizontal extent ([x_min, y_min], [x_max, y_max]) of the dynamic bodies of the
+    scene ``O`` (([0, 0], [1, 1]) if there are none): what :meth:`Session.begin` splits."""
+    pos = np.array([list(b.state.pos) for b in O.bodies if b is not None and b.dynamic]).reshape(-1, 3)
+    return (pos[:, :2].min(axis=0).tolist(), pos[:, :2].max(axis=0).tolist()) if len(pos) else ([0, 0], [1, 1])
+
+
 def run(nSteps, split=None, reallocate=0):
     """Run the master's current scene for ``nSteps`` under ``yade.mpy`` and merge it
     back (call on every rank of ``mpiexec -n N yade -n -x script.py``). The master's
     scene afterwards is an ordinary serial scene (all bodies subdomain 0, its engines).
     Returns the ownership check (dict) on the master, None on the workers."""
     s = Session(split, reallocate)
-
-    def extent():
-        O = _omega()
-        pos = np.array([list(b.state.pos) for b in O.bodies if b is not None and b.dynamic]).reshape(-1, 3)
-        return (pos[:, :2].min(axis=0).tolist(), pos[:, :2].max(axis=0).tolist()) if len(pos) else ([0, 0], [1, 1])
-    lo, hi = s.collective(extent)
-    s.begin(lo, hi)
+    s.begin(*s.collective(lambda: grain_extent(_omega())))
     s.run(nSteps)
     return s.end()

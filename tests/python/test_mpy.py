@@ -13,6 +13,8 @@ What would be wrong if the code were wrong:
   force, a wrong mirror state, or a contact history reset at the split (mpy's own split
   resets the shear force of every contact across subdomains and with the walls:
   9e-6 m in the pile, 1000 x the bound below) exceeds it;
+* the stability figures summed over the workers (unbalanced force, kinetic energy,
+  largest speed) must be the serial run's, or the stages end at other steps;
 * every grain is owned by exactly one worker, none is lost or duplicated, and grains that
   migrate between subdomains (mpy's reallocation, forced by an interleaved split) keep
   their Ellipsoid shapes.
@@ -103,8 +105,18 @@ def test_pile_at_rest_equals_serial_with_contact_history(tmp_path):
     f = os.path.join(pile, 'packing.yade.gz')
     yade_script(['--from', f, '--steps', '2000', '--serial', '--out', ser])
     yade_script(['--from', f, '--steps', '2000', '--out', par], ranks=3)
-    _, a = load(ser)
+    s, a = load(ser)
     m, b = load(par)
+    # the figures the distributed settle() stops on (sums over owned grains, each contact
+    # across two subdomains once) are those of the serial criterion. After the first step
+    # (states equal to round-off) measured 5e-16 relative; a contact counted twice or a
+    # mirror copy counted as owned moves them by > 1e-3. After 2000 steps of the pile at
+    # rest the round-off grown in the positions (4e-10 m) has moved the residual forces by
+    # 0.5 % (measured: the unbalanced force of a pile at rest is ill-conditioned)
+    first, end = (s['stability'][0], m['stability'][0]), (s['stability'][1], m['stability'][1])
+    for k in ('unbalancedForce', 'kineticEnergy', 'maxSpeed'):
+        assert first[0][k] > 0 and first[1][k] == pytest.approx(first[0][k], rel=1e-9), k
+        assert end[1][k] == pytest.approx(end[0][k], rel=0.05), k
     c = m['check']
     assert (c['duplicated'], c['missing'], c['foreign'], c['lost_after_merge'], c['shape_changed']) == (0,) * 5
     # contacts with the walls and across the two columns had their history carried over
