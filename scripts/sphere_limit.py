@@ -48,6 +48,8 @@ import subprocess
 import sys
 import time
 
+from ellipack.validation import seed_list  # YADE-free
+
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 
 VARIANTS = {
@@ -168,14 +170,6 @@ def _commit():
         return 'unknown'
 
 
-def _seeds(s):
-    out = []
-    for part in s.split(','):
-        a, _, b = part.partition('-')
-        out += list(range(int(a), int(b or a) + 1))
-    return out
-
-
 def run_many(variants, seeds, out, jobs, side, height):
     """Run the jobs not yet done, ``jobs`` at a time, each its own process (one thread)."""
     todo = [(v, s) for s in seeds for v in variants
@@ -254,7 +248,7 @@ def main():
         bad = [v for v in vs if v not in VARIANTS]
         if bad:
             ap.error('unknown variants %s (known: %s)' % (bad, ', '.join(VARIANTS)))
-        run_many(vs, _seeds(a.seeds), a.out, a.jobs, a.side, a.height)
+        run_many(vs, seed_list(a.seeds), a.out, a.jobs, a.side, a.height)
     if a.table or not (a.variant or a.run):
         print(table(a.out)[0])
 

@@ -20,24 +20,16 @@ import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
-from ellipack.validation import mean_se  # YADE-free
+from ellipack.validation import mean_se, seed_list  # YADE-free
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 QUANTITIES = ('phi', 'void_ratio', 'Z', 'Z_all', 'S_orientation', 'steps', 'cpu_deposit_s')
 
 
-def seeds(text):
-    out = []
-    for part in text.split(','):
-        a, _, b = part.partition('-')
-        out += list(range(int(a), int(b or a) + 1))
-    return out
-
-
 def run(a):
     dts = [float(x) for x in a.dt.split(',')]
     # longest first: the ellipsoids at the smallest time step
-    tasks = [(k, s, sph) for sph in (False, True) for k in sorted(dts) for s in seeds(a.seeds)]
+    tasks = [(k, s, sph) for sph in (False, True) for k in sorted(dts) for s in seed_list(a.seeds)]
     env = dict(os.environ, OMP_NUM_THREADS='1', OPENBLAS_NUM_THREADS='1')
 
     def one(t):

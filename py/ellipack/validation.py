@@ -3,6 +3,7 @@
 On :class:`ellipack.analysis.Snapshot` arrays only (no YADE):
 
 * :func:`mean_se` — mean and standard error over seeds;
+* :func:`seed_list` — the seeds of a study from a command-line text such as ``1-8,12``;
 * :func:`first_peak` — height and position of the first g(r) peak;
 * :func:`rdf_near` — g(r) at short range around the grains of a window, neighbours
   counted among all grains, so that a window only a few diameters tall still gives the
@@ -21,7 +22,7 @@ import numpy as np
 
 from .analysis import equivalent_diameter, volume_inside_window
 
-__all__ = ['mean_se', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D', 'MIN_GRAINS']
+__all__ = ['mean_se', 'seed_list', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D', 'MIN_GRAINS']
 
 #: a window narrower than this many mean equivalent diameters (on any side) is flagged
 MIN_WIDTH_D = 3.0
@@ -36,6 +37,25 @@ def mean_se(values):
     if n == 0:
         return float('nan'), float('nan'), 0
     return float(a.mean()), (float(a.std(ddof=1) / math.sqrt(n)) if n > 1 else float('nan')), n
+
+
+def seed_list(text):
+    """Seeds from ``text``: comma-separated integers and inclusive ranges, e.g.
+    ``'1-8,12'`` → [1, …, 8, 12]. ValueError naming the text if a part is not an integer
+    or an ascending range, or a seed is repeated (it would count one sample twice)."""
+    out = []
+    for part in str(text).split(','):
+        a, dash, b = part.strip().partition('-')
+        try:
+            lo, hi = int(a), int(b if dash else a)
+        except ValueError:
+            raise ValueError('seeds %r: %r is not an integer or a range a-b' % (text, part)) from None
+        if hi < lo:
+            raise ValueError('seeds %r: range %r is descending' % (text, part))
+        out += range(lo, hi + 1)
+    if len(set(out)) != len(out):
+        raise ValueError('seeds %r: a seed is repeated' % (text,))
+    return out
 
 
 def first_peak(r_over_d, g, lo: float = 0.8, hi: float = 1.3):

@@ -22,6 +22,15 @@ def test_mean_se():
     assert math.isnan(validation.mean_se([1.0])[1])
 
 
+def test_seed_list():
+    assert validation.seed_list('1-4,9') == [1, 2, 3, 4, 9]
+    assert validation.seed_list('7') == [7]
+    for bad, what in (('3-1', 'descending'), ('1,x', "'x' is not an integer"), ('1-3,2', 'repeated'),
+                      ('', 'not an integer')):
+        with pytest.raises(ValueError, match=what):
+            validation.seed_list(bad)
+
+
 def test_first_peak_finds_a_sampled_peak():
     x = 0.01 + 0.02 * np.arange(150)
     g = 1 + 2 * np.exp(-((x - 1.047) / 0.05) ** 2)
