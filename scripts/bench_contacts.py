@@ -9,12 +9,12 @@ guarded by ``EllipsoidBoundGuard`` save.
 import argparse
 import json
 import math
-import time
 
 import numpy as np
 
 import ellipack
 from ellipack import ellipsoid, engines, criticalTimeStep
+from ellipack.protocol import timedSteps
 from yade import O, utils, timing
 from yade.minieigenHP import Quaternion
 from yade.wrapper import FrictMat
@@ -71,11 +71,10 @@ def main():
             for f in loop.geomDispatcher.functors:
                 if hasattr(f, 'resetCounters'):
                     f.resetCounters()
-            t = time.perf_counter()
             coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
             runs0 = coll.numAction
-            O.run(a.steps, True)
-            res[kind].append((time.perf_counter() - t) / a.steps)
+            # O.step() loop: O.run(n, True)'s 40 ms wait poll would quantise the window
+            res[kind].append(timedSteps(O, a.steps)[0] / a.steps)
             if O.timingEnabled:
                 # YADE 2023.02a times engines, not functors: the InteractionLoop share holds
                 # the Ig2 functors (plus Ip2 and the law, identical in both scenes)

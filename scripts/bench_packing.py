@@ -13,7 +13,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 
 os.environ.setdefault('OMP_NUM_THREADS', '1')
 
@@ -25,11 +24,8 @@ def time_file(path, steps, repeats):
     from yade import O
     O.load(path)
     O.run(100, True)                 # warm caches, first collider pass
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        O.run(steps, True)
-        ts.append((time.perf_counter() - t) / steps)
+    from ellipack.protocol import timedSteps     # O.step() windows: O.run's 40 ms wait poll quantises them
+    ts = [timedSteps(O, steps)[0] / steps for _ in range(repeats)]
     return {'file': path, 'bodies': len(O.bodies), 'interactions': len(O.interactions),
             'real': sum(1 for i in O.interactions if i.isReal), 'secondsPerStep': float(np.median(ts)),
             'all': ts}
