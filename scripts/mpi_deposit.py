@@ -40,6 +40,9 @@ def parse(argv):
     ap.add_argument('--spheres', action='store_true', help='volume-equivalent spheres')
     ap.add_argument('--serial', action='store_true', help='run ellipack.deposit.deposit in this process instead')
     ap.add_argument('--max-steps', type=int, default=200000, help='Stability.maxSteps per stage')
+    ap.add_argument('--dt-safety', type=float, default=0.3,
+                    help='O.dt = K x ellipack.criticalTimeStep() (0.30000000000000004, one ulp above the default, '
+                         'is a round-off perturbation: a second sample of the serial process, doc/scale.md §4)')
     ap.add_argument('--from', dest='load', metavar='FILE',
                     help='no deposit: load this saved scene (e.g. a packing.yade.gz) and run --steps steps')
     ap.add_argument('--steps', type=int, default=1000, help='steps of a --from run')
@@ -101,7 +104,7 @@ def main(argv):
     vib = Vibration(Gamma=1.5, frequency=60., cycles=args.cycles, rampCycles=min(2., args.cycles / 2),
                     final=True) if args.cycles > 0 else None
     kw = dict(targetHeight=args.height * mm, layerThickness=args.height * mm / args.layers, seed=args.seed, vibration=vib,
-              stability=Stability(maxSteps=args.max_steps), spheres=args.spheres,
+              stability=Stability(maxSteps=args.max_steps), spheres=args.spheres, dtSafety=args.dt_safety,
               progress=lambda s: print('  ' + s, flush=True))
     t0 = time.time()
     if args.serial:
@@ -125,6 +128,7 @@ def main(argv):
     ids = [i for v in res.bodiesByFamily.values() for i in v]
     out = {'ranks': size, 'serial': bool(args.serial), 'seed': args.seed, 'side_mm': args.side,
            'spheres': bool(args.spheres), 'reallocate': args.reallocate, 'split': args.split, 'wall_time_s': wall,
+           'dt_safety': args.dt_safety,
            'n_grains': len(ids), 'n_grains_in_scene': snap.n_grains, 'phi': summ['packing_fraction'],
            'Z': summ['coordination']['Z'], 'Z_all': summ['coordination']['Z_all'], 'at_rest': res.atRest,
            'steps': res.steps, 'deposit': res.info(), 'mpi': getattr(res, 'mpi', None),
