@@ -46,6 +46,9 @@ def parse(argv):
     ap.add_argument('--from', dest='load', metavar='FILE',
                     help='no deposit: load this saved scene (e.g. a packing.yade.gz) and run --steps steps')
     ap.add_argument('--steps', type=int, default=1000, help='steps of a --from run')
+    ap.add_argument('--vibrate', type=float, default=0., metavar='CYCLES',
+                    help='--from: shake the loaded scene\'s walls vertically for CYCLES cycles (Gamma 1.5, 60 Hz, '
+                         'ramp of CYCLES/2): a VibrationEngine in the engine list')
     return ap.parse_args(argv)
 
 
@@ -61,6 +64,11 @@ def run_loaded(args):
     t0 = time.time()
     if rank == 0:
         O.load(args.load)
+        if args.vibrate > 0:
+            walls = [b.id for b in O.bodies if b is not None and not b.dynamic]
+            vib = ellipack.VibrationEngine(ids=walls, Gamma=1.5, frequency=60., cycles=args.vibrate,
+                                           rampCycles=args.vibrate / 2, axis=(0, 0, 1), label='vibration')
+            O.engines = list(O.engines) + [vib]
     check = None
     # the stability criterion's figures after the first step and at the end: as settle()
     # computes them serially, and as the distributed settle() does (sums over the grains

@@ -13,6 +13,8 @@ What would be wrong if the code were wrong:
   force, a wrong mirror state, or a contact history reset at the split (mpy's own split
   resets the shear force of every contact across subdomains and with the walls:
   9e-6 m in the pile, 1000 x the bound below) exceeds it;
+* the container's vibration must run on every worker: after 1000 steps of shaking the
+  grains are where the serial run puts them, to round-off;
 * the stability figures summed over the workers (unbalanced force, kinetic energy,
   largest speed) must be the serial run's, or the stages end at other steps;
 * every grain is owned by exactly one worker, none is lost or duplicated, and grains that
@@ -96,13 +98,20 @@ def test_falling_layer_with_migration_equals_serial(tmp_path):
     assert np.abs(a['velocities'] - b['velocities']).max() < 1e-5
 
 
-def test_pile_at_rest_equals_serial_with_contact_history(tmp_path):
+@pytest.fixture(scope='module')
+def pile(tmp_path_factory):
+    """The falling layer deposited serially to rest: (its directory, its saved scene)."""
     mpiexec()
-    pile, ser, par = str(tmp_path / 'pile'), str(tmp_path / 'serial'), str(tmp_path / 'mpi')
-    yade_script(LAYER + ['--serial', '--out', pile])
-    p, _ = load(pile)
+    d = str(tmp_path_factory.mktemp('pile'))
+    yade_script(LAYER + ['--serial', '--out', d])
+    p, _ = load(d)
     assert p['at_rest'] and p['Z'] > 3.5
-    f = os.path.join(pile, 'packing.yade.gz')
+    return d, os.path.join(d, 'packing.yade.gz')
+
+
+def test_pile_at_rest_equals_serial_with_contact_history(pile, tmp_path):
+    ser, par = str(tmp_path / 'serial'), str(tmp_path / 'mpi')
+    f = pile[1]
     yade_script(['--from', f, '--steps', '2000', '--serial', '--out', ser])
     yade_script(['--from', f, '--steps', '2000', '--out', par], ranks=3)
     s, a = load(ser)
@@ -124,6 +133,27 @@ def test_pile_at_rest_equals_serial_with_contact_history(tmp_path):
     assert np.array_equal(a['ids'], b['ids'])
     assert len(a['contact_pairs']) == len(b['contact_pairs'])
     assert np.abs(a['centers'] - b['centers']).max() < 1e-7
+
+
+def test_vibrated_pile_equals_serial(pile, tmp_path):
+    """The container shaken under mpy: a worker moves the copies of the walls it holds
+    (a PyRunner gives its VibrationEngine the walls present, ellipack.mpi). After 1000
+    steps of the ramp-up the grains are where the serial run (vibration after
+    NewtonIntegrator, as mpy orders it) puts them, to round-off: measured 7e-14 m, while
+    they have moved by 8e-5 m (median) with the floor; a worker whose walls stood still
+    would leave its grains ~1e-4 m behind."""
+    ser, par = str(tmp_path / 'serial'), str(tmp_path / 'mpi')
+    args = ['--from', pile[1], '--steps', '1000', '--vibrate', '1']
+    yade_script(args + ['--serial', '--out', ser])
+    yade_script(args + ['--out', par], ranks=3)
+    _, rest = load(pile[0])
+    _, a = load(ser)
+    m, b = load(par)
+    c = m['check']
+    assert (c['duplicated'], c['missing'], c['foreign'], c['lost_after_merge'], c['shape_changed']) == (0,) * 5
+    assert np.array_equal(a['ids'], b['ids'])
+    assert np.median(np.abs(a['centers'] - rest['centers'])[:, 2]) > 2e-5
+    assert np.abs(a['centers'] - b['centers']).max() < 1e-9
 
 
 def test_vibrated_layer_runs_and_matches_serial_statistically(tmp_path):
