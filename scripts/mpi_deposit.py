@@ -60,15 +60,16 @@ def run_loaded(args):
     if not args.serial:
         from ellipack import mpi
         rank, size = mpi.rank(), mpi.size()
-    from ellipack.protocol import GRAVITY, runSteps
+    from ellipack.protocol import GRAVITY, max_speed, runSteps
     t0 = time.time()
     if rank == 0:
         O.load(args.load)
         if args.vibrate > 0:
             walls = [b.id for b in O.bodies if b is not None and not b.dynamic]
-            vib = ellipack.VibrationEngine(ids=walls, Gamma=1.5, frequency=60., cycles=args.vibrate,
-                                           rampCycles=args.vibrate / 2, axis=(0, 0, 1), label='vibration')
-            O.engines = list(O.engines) + [vib]
+            v = Vibration(cycles=args.vibrate, rampCycles=args.vibrate / 2)      # Gamma, frequency, axis: the defaults
+            O.engines = list(O.engines) + [ellipack.VibrationEngine(
+                ids=walls, Gamma=v.Gamma, frequency=v.frequency, cycles=v.cycles, rampCycles=v.rampCycles,
+                axis=tuple(v.axis), label='vibration')]
     check = None
     # the stability criterion's figures after the first step and at the end: as settle()
     # computes them serially, and as the distributed settle() does (sums over the grains
@@ -79,7 +80,7 @@ def run_loaded(args):
         for n in chunks:
             runSteps(O, n)
             stab.append([utils.unbalancedForce(), utils.kineticEnergy(),
-                         max((b.state.vel.norm() for b in O.bodies if b is not None and b.dynamic), default=0.)])
+                         max_speed(O, [b.id for b in O.bodies if b is not None and b.dynamic])])
     else:
         # mpi.run's steps
         sess = mpi.Session(mpi.columns if args.split == 'columns' else mpi.stripes, args.reallocate)

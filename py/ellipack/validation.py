@@ -22,7 +22,8 @@ import numpy as np
 
 from .analysis import equivalent_diameter, volume_inside_window
 
-__all__ = ['mean_se', 'seed_list', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D', 'MIN_GRAINS']
+__all__ = ['mean_se', 'seed_list', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D',
+           'MIN_GRAINS']
 
 #: a window narrower than this many mean equivalent diameters (on any side) is flagged
 MIN_WIDTH_D = 3.0
