@@ -143,7 +143,12 @@ void EllipsoidBoundGuard::action()
 	const int  ellipsoidIndex = Ellipsoid::getClassIndexStatic();
 	const bool periodic       = scene->isPeriodic;
 	bool       sort           = scene->doSort; // the collider runs in this step anyway: no box test
-	for (const auto& b : *scene->bodies) {
+	// Last id first: NewtonIntegrator has just walked the bodies from the first id, so the
+	// last ones' Body and State are still in cache when the scene outgrows it (doc/scale.md
+	// §2). The result does not depend on the order.
+	const BodyContainer& bodies = *scene->bodies;
+	for (size_t k = bodies.size(); k-- > 0;) {
+		const shared_ptr<Body>& b = bodies[k];
 		if (!b || !b->shape || b->shape->getClassIndex() != ellipsoidIndex) continue;
 		Ellipsoid* e = static_cast<Ellipsoid*>(b->shape.get());
 		// a sphere needs no per-body data, and its box does not change with rotation: the
