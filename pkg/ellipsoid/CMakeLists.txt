@@ -21,6 +21,7 @@ set(ELLIPACK_YADE_SOURCES
   VibrationEngine.cpp
   Ig2_Ellipsoid.cpp
   HertzRadii.cpp
+  InteractionSorter.cpp
 )
 
 # Objects shared by the extension module and the link check.

@@ -41,7 +41,7 @@ CLASSES = ('Bo1_Ellipsoid_Aabb', 'Ellipsoid', 'EllipsoidBoundGuard', 'EllipsoidI
            'Ig2_Box_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom6D', 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
            'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Facet_Ellipsoid_ScGeom', 'Ig2_Facet_Ellipsoid_ScGeom6D',
            'Ig2_Sphere_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom6D', 'Ig2_Wall_Ellipsoid_ScGeom',
-           'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D', 'VibrationEngine')
+           'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D', 'InteractionSorter', 'VibrationEngine')
 if getattr(_buildinfo, 'HAVE_GL', False):      # built with YADE's OpenGL view (doc/view.md)
     CLASSES = tuple(sorted(CLASSES + ('Gl1_Ellipsoid',)))
 

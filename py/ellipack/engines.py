@@ -93,7 +93,7 @@ def _min_equivalent_radius(O):
 
 
 def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
-            verletDist=None, extra=(), label=True, tightBounds=True, spheres='yade'):
+            verletDist=None, extra=(), label=True, tightBounds=True, spheres='yade', sortInteractions=None):
     """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
 
     :param shapes: shape class names present (default: those of ``O.bodies``)
@@ -123,10 +123,17 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         ``noRatch`` off in the sphere functors and the law's torque from the contact point,
         ``sphericalBodies=False``), so that a sphere run differs from an ellipsoid run
         only in shape (doc/validation.md §1)
-    :return: [ForceResetter, InsertionSortCollider, InteractionLoop, *extra, NewtonIntegrator],
-        with an ``EllipsoidBoundGuard`` before the collider when ellipsoids are present and
-        ``tightBounds``; the collider, loop and integrator are labelled ``collider``,
-        ``interactionLoop``, ``newton`` (``label=True``) — use the labels, not indices
+    :param sortInteractions: put an ``InteractionSorter`` after the collider, which keeps
+        the interactions in spatial order so that each OpenMP thread of the InteractionLoop
+        works on a compact region (two threads at 16 000 grains: 1.60 × one thread, against
+        1.55 × unsorted; at one thread no measurable gain, and 0.6 % more instructions in a
+        1000-grain pour: doc/scale.md §3). It changes no contact. Default (None): when the
+        scene runs more than one OpenMP thread (``O.numThreads``, ``yade -jN``)
+    :return: [ForceResetter, InsertionSortCollider, (InteractionSorter,) InteractionLoop,
+        *extra, NewtonIntegrator], with an ``EllipsoidBoundGuard`` before the collider when
+        ellipsoids are present and ``tightBounds``; the collider, sorter, loop and integrator
+        are labelled ``collider``, ``interactionSorter``, ``interactionLoop``, ``newton``
+        (``label=True``) — use the labels, not indices
     """
     O = O or _w.Omega()
     if law not in LAWS:
@@ -191,7 +198,12 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
             if isinstance(b, _w.Bo1_Ellipsoid_Aabb):
                 b.rotationSafe = False
         guard = [_w.EllipsoidBoundGuard(label='boundGuard' if label else '')]
-    return [_w.ForceResetter()] + guard + [collider, loop] + list(extra) + [newton]
+    if sortInteractions is None:
+        sortInteractions = O.numThreads > 1
+    elif not isinstance(sortInteractions, bool):
+        raise ValueError('sortInteractions must be True, False or None, got %r' % (sortInteractions,))
+    sorter = [_w.InteractionSorter(label='interactionSorter' if label else '')] if sortInteractions else []
+    return [_w.ForceResetter()] + guard + [collider] + sorter + [loop] + list(extra) + [newton]
 
 
 @functools.lru_cache(maxsize=4096)

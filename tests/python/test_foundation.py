@@ -43,7 +43,8 @@ def test_classes_registered_in_yade():
                                      # the same producing ScGeom6D (law='rolling'), and Wall-Sphere's
                                      'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Sphere_Ellipsoid_ScGeom6D',
                                      'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Box_Ellipsoid_ScGeom6D',
-                                     'Ig2_Facet_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D'} | (
+                                     'Ig2_Facet_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D',
+                                     'InteractionSorter'} | (
                                          {'Gl1_Ellipsoid'} if ellipack._buildinfo.HAVE_GL else set())
 
 
