@@ -33,6 +33,10 @@ Results: ``DIR/scale.json`` and ``DIR/scale.md``.
 ``callgrind`` mode: the settled piles saved, then instruction counts per particle-step
 inside ``Scene::moveToNextTimeStep`` (one thread; ``--cache MB`` adds simulated D1 and
 last-level cache misses), independent of the host's load.
+
+``sorter`` mode (``--load SCENE --pairs 10 --steps 100 --threads 1,2 [--out DIR]``): the
+InteractionSorter's spatial order against memory order, and threads, in one process on
+one saved scene, alternating windows (doc/scale.md §3).
 """
 import argparse
 import json
@@ -361,9 +365,63 @@ def run(a):
     print(md)
 
 
+def sorter_ab(a):
+    """In-process A/B of the InteractionSorter's orders and of thread counts on the saved
+    scene ``a.load``: the same scene steps on in alternating windows ('space', 'memory'
+    orders × ``--threads``; 5 untimed steps after each switch, so that the re-sort is not
+    timed), ``--pairs`` rounds, wall time per particle-step; the ratios within a round are
+    what is compared (the host's speed drifts between rounds)."""
+    import statistics
+    threads = [int(x) for x in a.threads.split(',')]
+    if os.environ.get('OMP_NUM_THREADS') != str(max(threads)):      # libgomp reads it at start-up
+        env = dict(os.environ, OMP_NUM_THREADS=str(max(threads)), OPENBLAS_NUM_THREADS='1')
+        raise SystemExit(subprocess.run([sys.executable] + sys.argv, env=env).returncode)
+    import ellipack
+    from yade import O
+    from ellipack import protocol
+    O.load(a.load)
+    sorters = [e for e in O.engines if isinstance(e, ellipack.InteractionSorter)]
+    if not sorters:                       # a scene saved before ellipack.engines() had one
+        eng = list(O.engines)
+        k = [i for i, e in enumerate(eng) if e.__class__.__name__ == 'InsertionSortCollider'][0]
+        sorters = [ellipack.InteractionSorter()]
+        O.engines = eng[:k + 1] + sorters + eng[k + 1:]
+    sorter, n = sorters[0], sum(1 for b in O.bodies if b is not None and b.dynamic)
+    rows = []
+    for p in range(a.pairs):
+        for order in ('space', 'memory'):
+            for t in threads:
+                sorter.order = order
+                for e in O.engines:
+                    e.ompThreads = t
+                protocol.runSteps(O, 5)
+                c0, t0 = time.process_time(), time.perf_counter()
+                protocol.runSteps(O, a.steps)
+                c1, t1 = time.process_time(), time.perf_counter()
+                rows.append({'round': p, 'order': order, 'threads': t, 'wall_us': 1e6 * (t1 - t0) / (n * a.steps),
+                             'cpu_us': 1e6 * (c1 - c0) / (n * a.steps)})
+                print(json.dumps(rows[-1]), flush=True)
+
+    def wall(order, t):
+        return [r['wall_us'] for r in rows if r['order'] == order and r['threads'] == t]
+    summary = {'grains': n, 'steps': a.steps, 'rounds': a.pairs, 'state': a.load}
+    for t in threads:
+        q = [x / y for x, y in zip(wall('space', t), wall('memory', t))]
+        summary['space/memory, %d thread(s)' % t] = {'median': statistics.median(q), 'below 1': sum(x < 1 for x in q), 'of': len(q)}
+    for order in ('space', 'memory'):
+        for t in threads[1:]:
+            q = [x / y for x, y in zip(wall(order, threads[0]), wall(order, t))]
+            summary['speed-up %d -> %d threads, %s' % (threads[0], t, order)] = {'median': statistics.median(q), 'all': q}
+    print(json.dumps(summary, indent=1))
+    if a.out:
+        os.makedirs(a.out, exist_ok=True)
+        from ellipack import files
+        files.write_json({'summary': summary, 'rows': rows}, os.path.join(a.out, 'sorter_ab.json'))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
-    ap.add_argument('mode', choices=('piles', 'run', 'one', 'callgrind', 'steps'))
+    ap.add_argument('mode', choices=('piles', 'run', 'one', 'callgrind', 'steps', 'sorter'))
     ap.add_argument('--out', default='out/scale')
     ap.add_argument('--cases', default='settled,deposition,python')
     ap.add_argument('--case', default='settled', choices=('settled', 'deposition', 'python'))
@@ -377,7 +435,8 @@ def main():
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--order', default='random', choices=('random', 'tile', 'morton'))
     ap.add_argument('--save', help='one: save the scene after the timed steps (e.g. for callgrind)')
-    ap.add_argument('--load', help=argparse.SUPPRESS)
+    ap.add_argument('--load', help='sorter: the saved scene to step (steps: the scene callgrind watches)')
+    ap.add_argument('--pairs', type=int, default=8, help='sorter: rounds of alternating windows')
     ap.add_argument('--cache', type=float, default=0,
                     help='callgrind: simulate caches, last level of this many MB (D1 48 kB); 0: instructions only')
     a = ap.parse_args()
@@ -389,6 +448,8 @@ def main():
         steps_only(a)
     elif a.mode == 'callgrind':
         callgrind(a)
+    elif a.mode == 'sorter':
+        sorter_ab(a)
     else:
         run(a)
 
