@@ -93,7 +93,7 @@ def _min_equivalent_radius(O):
 
 
 def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2, accuracy='balanced',
-            verletDist=None, extra=(), label=True, tightBounds=True, spheres='yade', sortInteractions=None):
+            verletDist=None, extra=(), label=True, tightBounds=True, spheres='yade', sortInteractions=False):
     """Engine list for a scene with ellipsoids (and spheres, walls, boxes, facets).
 
     :param shapes: shape class names present (default: those of ``O.bodies``)
@@ -125,10 +125,11 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         only in shape (doc/validation.md §1)
     :param sortInteractions: put an ``InteractionSorter`` after the collider, which keeps
         the interactions in spatial order so that each OpenMP thread of the InteractionLoop
-        works on a compact region (two threads at 16 000 grains: 1.60 × one thread, against
-        1.55 × unsorted; at one thread no measurable gain, and 0.6 % more instructions in a
-        1000-grain pour: doc/scale.md §3). It changes no contact. Default (None): when the
-        scene runs more than one OpenMP thread (``O.numThreads``, ``yade -jN``)
+        works on a compact region. Measured (doc/scale.md §3): with two threads 5 % faster
+        at 16 000 grains (two threads then 1.60 × one), no gain at 4 000 and 1 000; with one
+        thread no gain at 16 000 and 2–26 % slower at 4 000 and 1 000 (the loop then reads
+        the interactions out of memory order). So it is off by default: a choice for
+        threaded runs of ~10⁴ grains and more. It changes no contact
     :return: [ForceResetter, InsertionSortCollider, (InteractionSorter,) InteractionLoop,
         *extra, NewtonIntegrator], with an ``EllipsoidBoundGuard`` before the collider when
         ellipsoids are present and ``tightBounds``; the collider, sorter, loop and integrator
@@ -198,10 +199,8 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
             if isinstance(b, _w.Bo1_Ellipsoid_Aabb):
                 b.rotationSafe = False
         guard = [_w.EllipsoidBoundGuard(label='boundGuard' if label else '')]
-    if sortInteractions is None:
-        sortInteractions = O.numThreads > 1
-    elif not isinstance(sortInteractions, bool):
-        raise ValueError('sortInteractions must be True, False or None, got %r' % (sortInteractions,))
+    if not isinstance(sortInteractions, bool):
+        raise ValueError('sortInteractions must be True or False, got %r' % (sortInteractions,))
     sorter = [_w.InteractionSorter(label='interactionSorter' if label else '')] if sortInteractions else []
     return [_w.ForceResetter()] + guard + [collider] + sorter + [loop] + list(extra) + [newton]
 

@@ -67,8 +67,7 @@ def test_engines_put_the_sorter_after_the_collider(O):
     k = names.index('InsertionSortCollider')
     assert names[k + 1] == 'InteractionSorter' and names[k + 2] == 'InteractionLoop'
     assert O.engines[k + 1].label == 'interactionSorter'
-    # by default only with more than one OpenMP thread (the tests run one)
-    assert O.numThreads == 1
+    # off by default (doc/scale.md §3: it pays only with threads at ~10^4 grains)
     assert not [e for e in ellipack.engines(O) if isinstance(e, InteractionSorter)]
     with pytest.raises(ValueError, match='sortInteractions'):
         ellipack.engines(O, sortInteractions=1)
