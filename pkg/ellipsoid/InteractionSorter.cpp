@@ -8,6 +8,7 @@
 #include <limits>
 #include <mutex>
 #include <stdexcept>
+#include <utility>
 
 namespace yade {
 
@@ -37,23 +38,26 @@ void InteractionSorter::cellCodes()
 {
 	const BodyContainer& bodies = *scene->bodies;
 	const size_t         nb     = bodies.size();
-	Vector3r             lo     = Vector3r::Constant(std::numeric_limits<Real>::infinity());
-	Vector3r             hi     = -lo;
-	for (size_t id = 0; id < nb; ++id) {
+	// the position of body id, or null for an erased body or one without a finite position
+	auto position = [&bodies](size_t id) -> const Vector3r* {
 		const shared_ptr<Body>& b = bodies[id];
-		if (!b || !b->state || !b->state->pos.allFinite()) continue;
-		lo = lo.cwiseMin(b->state->pos);
-		hi = hi.cwiseMax(b->state->pos);
-	}
+		return (b && b->state && b->state->pos.allFinite()) ? &b->state->pos : nullptr;
+	};
+	Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity());
+	Vector3r hi = -lo;
+	for (size_t id = 0; id < nb; ++id)
+		if (const Vector3r* p = position(id)) {
+			lo = lo.cwiseMin(*p);
+			hi = hi.cwiseMax(*p);
+		}
 	code.assign(nb, 0);
 	if (!(lo[0] <= hi[0])) return; // no finite position
 	const Vector3r scale = (hi - lo).unaryExpr([](Real e) { return e > 0 ? Real(1023.999) / e : Real(0); });
-	for (size_t id = 0; id < nb; ++id) {
-		const shared_ptr<Body>& b = bodies[id];
-		if (!b || !b->state || !b->state->pos.allFinite()) continue;
-		const Vector3r c = (b->state->pos - lo).cwiseProduct(scale);
-		code[id]         = spread3(uint32_t(c[0])) | (spread3(uint32_t(c[1])) << 1) | (spread3(uint32_t(c[2])) << 2);
-	}
+	for (size_t id = 0; id < nb; ++id)
+		if (const Vector3r* p = position(id)) {
+			const Vector3r c = (*p - lo).cwiseProduct(scale);
+			code[id]         = spread3(uint32_t(c[0])) | (spread3(uint32_t(c[1])) << 1) | (spread3(uint32_t(c[2])) << 2);
+		}
 }
 
 void InteractionSorter::postLoad(InteractionSorter&)

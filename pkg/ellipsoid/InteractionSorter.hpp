@@ -1,10 +1,9 @@
-// ellipack: InteractionSorter, an engine that keeps O.interactions in body-id order.
+// ellipack: InteractionSorter, an engine that keeps O.interactions in spatial (Z-order) order.
 #pragma once
 
 #include <core/GlobalEngine.hpp>
 
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 namespace yade {

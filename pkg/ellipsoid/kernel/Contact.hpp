@@ -570,8 +570,8 @@ ContactResult<T> detail::contactCore(const Vec3<T>& c1, const PreparedEllipsoid<
 		P.eval(P.d / dn, cur);
 		proveApart = proveApart || cur.g > opt.separationMargin;
 	}
-	T       warmRes = T(-1); // residual of the warm start, if computed
-	Vec3<T> warmGt;
+	T       warmRes = T(-1);          // residual of the warm start, if computed
+	Vec3<T> warmGt  = Vec3<T>::Zero(); // and its tangential gradient (read only when warmRes >= 0)
 	if (proveApart) {
 		mo.separated = true;
 	} else {
