@@ -380,13 +380,8 @@ def sorter_ab(a):
     from yade import O
     from ellipack import protocol
     O.load(a.load)
-    sorters = [e for e in O.engines if isinstance(e, ellipack.InteractionSorter)]
-    if not sorters:                       # a scene saved before ellipack.engines() had one
-        eng = list(O.engines)
-        k = [i for i, e in enumerate(eng) if e.__class__.__name__ == 'InsertionSortCollider'][0]
-        sorters = [ellipack.InteractionSorter()]
-        O.engines = eng[:k + 1] + sorters + eng[k + 1:]
-    sorter, n = sorters[0], sum(1 for b in O.bodies if b is not None and b.dynamic)
+    sorter = ellipack.addInteractionSorter(O)       # the saved one, or one after the collider
+    n = sum(1 for b in O.bodies if b is not None and b.dynamic)
     rows = []
     for p in range(a.pairs):
         for order in ('space', 'memory'):

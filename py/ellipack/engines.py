@@ -123,7 +123,8 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         ``noRatch`` off in the sphere functors and the law's torque from the contact point,
         ``sphericalBodies=False``), so that a sphere run differs from an ellipsoid run
         only in shape (doc/validation.md §1)
-    :param sortInteractions: put an ``InteractionSorter`` after the collider, which keeps
+    :param sortInteractions: put an ``InteractionSorter`` after the collider (in a running
+        scene: :func:`addInteractionSorter`), which keeps
         the interactions in spatial order so that each OpenMP thread of the InteractionLoop
         works on a compact region. Measured (doc/scale.md §3): with two threads 5 % faster
         at 16 000 grains (two threads then 1.60 × one), no gain at 4 000 and 1 000; with one
@@ -142,6 +143,8 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
     check_accuracy(accuracy)
     if spheres not in ('yade', 'matched'):
         raise ValueError("spheres must be 'yade' or 'matched', got %r" % (spheres,))
+    if not isinstance(sortInteractions, bool):
+        raise ValueError('sortInteractions must be True or False, got %r' % (sortInteractions,))
     shapes = set(sceneShapes(O) if shapes is None else shapes)
     unknown = shapes - set(_BOUND)
     if unknown:
@@ -199,10 +202,31 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
             if isinstance(b, _w.Bo1_Ellipsoid_Aabb):
                 b.rotationSafe = False
         guard = [_w.EllipsoidBoundGuard(label='boundGuard' if label else '')]
-    if not isinstance(sortInteractions, bool):
-        raise ValueError('sortInteractions must be True or False, got %r' % (sortInteractions,))
     sorter = [_w.InteractionSorter(label='interactionSorter' if label else '')] if sortInteractions else []
     return [_w.ForceResetter()] + guard + [collider] + sorter + [loop] + list(extra) + [newton]
+
+
+def addInteractionSorter(O=None, order='space'):
+    """The scene's ``InteractionSorter``, put right after its ``InsertionSortCollider``
+    if it has none (a scene built with ``engines(sortInteractions=False)`` or saved
+    before the sorter existed): what ``engines(sortInteractions=True)`` would have
+    placed, for an engine list that is already running. Sets its ``order``
+    (``'space'`` or ``'memory'``). Raises ValueError if the engine list has no
+    InsertionSortCollider, or more than one of either."""
+    O = O or _w.Omega()
+    eng = list(O.engines)
+    colliders = [k for k, e in enumerate(eng) if isinstance(e, _w.InsertionSortCollider)]
+    sorters = [e for e in eng if isinstance(e, _w.InteractionSorter)]
+    if len(colliders) != 1 or len(sorters) > 1:
+        raise ValueError('addInteractionSorter needs exactly one InsertionSortCollider and at most one '
+                         'InteractionSorter in O.engines, found %d and %d' % (len(colliders), len(sorters)))
+    if sorters:
+        sorter = sorters[0]
+    else:
+        sorter = _w.InteractionSorter()
+        O.engines = eng[:colliders[0] + 1] + [sorter] + eng[colliders[0] + 1:]
+    sorter.order = order
+    return sorter
 
 
 @functools.lru_cache(maxsize=4096)

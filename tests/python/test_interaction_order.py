@@ -73,6 +73,27 @@ def test_engines_put_the_sorter_after_the_collider(O):
         ellipack.engines(O, sortInteractions=1)
 
 
+def test_add_interaction_sorter_to_a_running_scene(O):
+    _falling_pile(O)
+    _without_sorter(O)
+    before = [e.__class__.__name__ for e in O.engines]
+    s = ellipack.addInteractionSorter(O, order='memory')
+    names = [e.__class__.__name__ for e in O.engines]
+    k = names.index('InsertionSortCollider')
+    # right after the collider, everything else as it was
+    assert names[k + 1] == 'InteractionSorter' and names[:k + 1] + names[k + 2:] == before
+    assert O.engines[k + 1] is s and s.order == 'memory'
+    # a second call finds it: no second sorter, its order set again
+    assert ellipack.addInteractionSorter(O) is s and s.order == 'space'
+    assert [e.__class__.__name__ for e in O.engines].count('InteractionSorter') == 1
+    for _ in range(20):
+        O.step()
+    assert s.nSorted >= 1
+    O.engines = [e for e in O.engines if e.__class__.__name__ != 'InsertionSortCollider']
+    with pytest.raises(ValueError, match='exactly one InsertionSortCollider'):
+        ellipack.addInteractionSorter(O)
+
+
 def test_container_is_in_spatial_order_and_stays_consistent(O):
     _falling_pile(O)
     for _ in range(3000):                      # falling, colliding: the container churns
@@ -130,9 +151,7 @@ def test_sorting_changes_no_contact(O, tmp_path):
     for sort in (False, True):
         O.load(state)
         if sort:
-            eng = list(O.engines)
-            k = [e.__class__.__name__ for e in eng].index('InsertionSortCollider')
-            O.engines = eng[:k + 1] + [InteractionSorter()] + eng[k + 1:]
+            ellipack.addInteractionSorter(O)
         O.step()
         contacts = {(min(i.id1, i.id2), max(i.id1, i.id2)): (i.phys.normalForce.norm(), i.geom.penetrationDepth)
                     for i in O.interactions if i.isReal}
