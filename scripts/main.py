@@ -40,7 +40,8 @@ import numpy as np
 
 import ellipack
 from ellipack import analysis, export, plots
-from ellipack.deposit import Box, Family, Fixed, Mixture, Oblate, Prolate, Stability, Vibration
+from ellipack.deposit import (DEFAULT_DT_SAFETY, Box, Family, Fixed, Mixture, Oblate, Prolate, Stability,
+                              Vibration)
 from ellipack.pipeline import depositAndAnalyse
 from ellipack.record import Recorder, frame_snapshot, motion_frames
 
@@ -73,7 +74,7 @@ VIBRATION = Vibration(Gamma=1.5, frequency=60., cycles=8, rampCycles=2, perLayer
 RECORD_EVERY = 2000
 STABILITY = Stability()
 #: O.dt = DT_SAFETY × ellipack.criticalTimeStep() (deposit's default)
-DT_SAFETY = 0.3
+DT_SAFETY = DEFAULT_DT_SAFETY
 
 
 def pictures(key, kind, c, snap, summ, d):

@@ -44,12 +44,12 @@ from .containers import Box, Cylinder
 from .engines import checkTimeStep, criticalTimeStep, engines
 from .mixture import Family, Fixed, LogNormal, Mixture, Normal, Oblate, Prolate, Sphere, Spheroid, Triaxial, Uniform
 from .placement import placeLayer
-from .protocol import DEFAULT_DAMPING, Stability, Vibration, max_speed, settle
+from .protocol import DEFAULT_DAMPING, DEFAULT_DT_SAFETY, Stability, Vibration, max_speed, settle
 
 __all__ = ['Fixed', 'Uniform', 'Normal', 'LogNormal', 'Spheroid', 'Prolate', 'Oblate', 'Triaxial',
            'Sphere', 'Family', 'Mixture', 'Box', 'Cylinder', 'Vibration', 'Stability',
            'DepositResult', 'DepositState', 'deposit', 'grainMaterial', 'DEFAULT_YOUNG', 'DEFAULT_DENSITY',
-           'DEFAULT_FRICTION', 'DEFAULT_DAMPING']
+           'DEFAULT_FRICTION', 'DEFAULT_DAMPING', 'DEFAULT_DT_SAFETY']
 
 #: default grain material: FrictMat with these (Pa, kg/m³, friction coefficient)
 DEFAULT_YOUNG = 2e6
@@ -383,7 +383,7 @@ class _Deposition:
 
 
 def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=None, stability=None,
-            checkpointDir=None, resume=False, spheres=False, progress=print, dtSafety=0.3,
+            checkpointDir=None, resume=False, spheres=False, progress=print, dtSafety=DEFAULT_DT_SAFETY,
             accuracy='balanced', damping=DEFAULT_DAMPING, wallMaterial=None, maxTries=2000, O=None,
             engineOptions=None, onEngines=None, timeStep=None, record=None):
     """Deposit ``mixture`` into ``container`` layer by layer up to ``targetHeight`` [m].

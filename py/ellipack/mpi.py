@@ -254,14 +254,15 @@ def _mpi_deposition_class():
 
 
 def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=None, stability=None,
-            spheres=False, progress=print, dtSafety=0.3, accuracy='balanced', damping=None,
+            spheres=False, progress=print, dtSafety=None, accuracy='balanced', damping=None,
             wallMaterial=None, maxTries=2000, reallocate=0, split=None):
     """:func:`ellipack.deposit.deposit` under ``yade.mpy``: call it on every rank of
     ``mpiexec -n N yade -n -x script.py`` (N >= 2: rank 0 holds the container, ranks
     1 … N-1 the grains) with the same arguments.
 
     Same parameters and protocol as the serial function (no checkpoints; the same seed
-    gives the same grains and placements), plus ``reallocate``:
+    gives the same grains and placements; ``dtSafety`` and ``damping`` None: the serial
+    function's defaults), plus ``reallocate``:
     ``mpy.REALLOCATE_FREQUENCY`` (0: grains stay in the subdomain they were given at the
     start of each stage; k > 0: every k-th collision detection mpy migrates grains
     between neighbouring subdomains, whole bodies with their shapes), and ``split``:
@@ -285,6 +286,8 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                          'use a Box, or no vibration')
     if damping is None:
         damping = serial.DEFAULT_DAMPING
+    if dtSafety is None:
+        dtSafety = serial.DEFAULT_DT_SAFETY
     # the same arguments on every rank: every rank raises the same error
     targetHeight, layerThickness, Rmax, stability, dtSafety = serial._validate(
         mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety, accuracy, damping,

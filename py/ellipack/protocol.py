@@ -13,10 +13,12 @@ import numpy as np
 from ._checks import positive
 from .geometry import equivalent_diameter
 
-__all__ = ['Vibration', 'Stability', 'settle', 'runSteps', 'timedSteps', 'DEFAULT_DAMPING', 'GRAVITY']
+__all__ = ['Vibration', 'Stability', 'settle', 'runSteps', 'timedSteps', 'DEFAULT_DAMPING', 'DEFAULT_DT_SAFETY', 'GRAVITY']
 
 #: NewtonIntegrator's numerical damping during deposition
 DEFAULT_DAMPING = 0.3
+#: O.dt = DEFAULT_DT_SAFETY × ellipack.criticalTimeStep() during deposition
+DEFAULT_DT_SAFETY = 0.3
 #: gravity [m/s²] of the deposition scenes (along -z)
 GRAVITY = 9.81
 
