@@ -34,7 +34,9 @@ class Session:
     ``split``), :meth:`run` (``mpy.mpirun``; the first call splits the scene),
     :meth:`sums` (stability figures summed over ranks), :meth:`end` (ownership check,
     ``mpy.mergeScene``, master: every grain back to subdomain 0, the serial engine list).
-    Errors raised on the master during :meth:`begin` are raised on every rank."""
+    Errors raised on the master during :meth:`begin` are raised on every rank; an error
+    on any rank while the ranks step, sum or merge together aborts the MPI job with that
+    rank's traceback (the others would wait for it forever)."""
 
     def __init__(self, split=None, reallocate=0):
         if isinstance(reallocate, bool) or not isinstance(reallocate, (int, np.integer)) or reallocate < 0:
@@ -51,6 +53,22 @@ class Session:
         self.reallocate = reallocate
         self.master = self.mp.rank == 0
         self.nWorkers = self.mp.numThreads - 1
+
+    def _orAbort(self, what, fn):
+        """``fn()`` on this rank. An exception inside an mpy call on one rank would leave the
+        other ranks waiting in MPI for it forever: this rank prints its traceback (with the
+        rank) and aborts the whole MPI job (``MPI_Abort``; mpiexec then exits non-zero)."""
+        try:
+            return fn()
+        except BaseException:
+            import traceback
+            sys.stderr.write('ellipack.mpi: rank %d of %d failed in %s; aborting all ranks (MPI_Abort), which '
+                             'would otherwise wait for it forever:\n%s' % (self.mp.rank, self.mp.numThreads, what,
+                                                                          traceback.format_exc()))
+            sys.stderr.flush()
+            sys.stdout.flush()
+            self.mp.comm.Abort(1)
+            raise
 
     def collective(self, fn):
         """``fn()`` on the master, its result on every rank; an exception on the master
@@ -142,16 +160,17 @@ class Session:
         self.split_done = True
 
     def run(self, nSteps):
-        """Collective: ``mpy.mpirun(nSteps)`` (the first call splits the scene)."""
+        """Collective: ``mpy.mpirun(nSteps)`` (the first call splits the scene). An error on
+        any rank (an engine raising) aborts the MPI job, with that rank's traceback."""
         if not self.split_done:
-            self._split()
-        self.mp.mpirun(int(nSteps), withMerge=False)
+            self._orAbort('the split (mpy.splitScene)', self._split)
+        self._orAbort('mpy.mpirun', lambda: self.mp.mpirun(int(nSteps), withMerge=False))
 
     def sums(self, gravity):
         """Collective: :func:`stability_sums` over all ranks; returns (unbalanced force,
         kinetic energy, largest grain speed, grains owned)."""
         mp = self.mp
-        loc = stability_sums(_omega(), gravity)
+        loc = self._orAbort('the stability sums', lambda: stability_sums(_omega(), gravity))
         tot = np.empty_like(loc)
         mp.comm.Allreduce(loc, tot, op=mp.MPI.SUM)
         vmax = mp.comm.allreduce(float(loc[5]), op=mp.MPI.MAX)
@@ -171,7 +190,7 @@ class Session:
                 and b.dynamic]
         every = mp.comm.gather(mine, root=0)
         t_run = time.time() - self.t0
-        mp.mergeScene()
+        self._orAbort('the merge (mpy.mergeScene)', mp.mergeScene)
         if self.master:
             for b in list(O.bodies):
                 if b is not None and b.isSubdomain:

@@ -156,6 +156,21 @@ def test_vibrated_pile_equals_serial(pile, tmp_path):
     assert np.abs(a['centers'] - b['centers']).max() < 1e-9
 
 
+@pytest.mark.parametrize('bad', [2, 0])
+def test_an_engine_error_on_one_rank_ends_the_job(pile, bad):
+    """An engine raising on one rank (a worker, or the master) inside mpy.mpirun: the other
+    ranks wait for it in MPI, so without ellipack.mpi's abort the job hangs (it did: the
+    subprocess timeout below). The job must end, non-zero, with that rank's error."""
+    cmd = mpiexec() + ['-n', '3', 'yade', '-n', '-x', os.path.join(os.path.dirname(__file__), 'mpy_worker_failure.py'),
+                       pile[1], str(bad)]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    out = p.stdout + p.stderr
+    assert p.returncode != 0, out[-3000:]
+    assert 'ellipack.mpi: rank %d of 3 failed in mpy.mpirun' % bad in out, out[-3000:]
+    assert 'PyRunner error' in out or 'injected engine failure' in out, out[-3000:]
+    assert 'past the failing run' not in out
+
+
 def test_vibrated_layer_runs_and_matches_serial_statistically(tmp_path):
     """The final vibration under mpy: a worker holds only the walls near its grains, and
     the VibrationEngine must move those it has (before the fix the workers of a 651-grain
