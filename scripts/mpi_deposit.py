@@ -19,7 +19,8 @@ import time
 
 import ellipack  # noqa: F401  (every rank: the plugin must be loaded before mpy splits the scene)
 from ellipack import analysis, files
-from ellipack.deposit import Box, Family, Fixed, Mixture, Oblate, Prolate, Stability, Vibration
+from ellipack.deposit import (DEFAULT_DT_SAFETY, Box, Family, Fixed, Mixture, Oblate, Prolate, Stability,
+                              Vibration)
 
 mm = 1e-3
 
@@ -40,12 +41,18 @@ def parse(argv):
     ap.add_argument('--spheres', action='store_true', help='volume-equivalent spheres')
     ap.add_argument('--serial', action='store_true', help='run ellipack.deposit.deposit in this process instead')
     ap.add_argument('--max-steps', type=int, default=200000, help='Stability.maxSteps per stage')
-    ap.add_argument('--dt-safety', type=float, default=0.3,
-                    help='O.dt = K x ellipack.criticalTimeStep() (0.30000000000000004, one ulp above the default, '
+    ap.add_argument('--dt-safety', type=float, default=DEFAULT_DT_SAFETY,
+                    help='O.dt = K x ellipack.criticalTimeStep() (default: deposit\'s; 0.30000000000000004, one ulp above 0.3, '
                          'is a round-off perturbation: a second sample of the serial process, doc/scale.md §4)')
     ap.add_argument('--from', dest='load', metavar='FILE',
                     help='no deposit: load this saved scene (e.g. a packing.yade.gz) and run --steps steps')
     ap.add_argument('--steps', type=int, default=1000, help='steps of a --from run')
+    ap.add_argument('--trace', type=int, default=0, metavar='K',
+                    help='--from: also record every grain\'s position and orientation every K steps '
+                         '(DIR/trace.npz: ids, steps, pos, ori as x, y, z, w), to compare two runs step by step')
+    ap.add_argument('--dt-ulp', action='store_true',
+                    help='--from: O.dt one ulp larger than the saved scene\'s (a round-off perturbation: '
+                         'the null against which two runs\' divergence is judged)')
     ap.add_argument('--vibrate', type=float, default=0., metavar='CYCLES',
                     help='--from: shake the loaded scene\'s walls vertically for CYCLES cycles (Gamma 1.5, 60 Hz, '
                          'ramp of CYCLES/2): a VibrationEngine in the engine list')
@@ -53,7 +60,8 @@ def parse(argv):
 
 
 def run_loaded(args):
-    """--from: the saved scene, --steps steps, serially or under mpy; snapshot of the end."""
+    """--from: the saved scene, --steps steps, serially or under mpy; snapshot of the end
+    (and with --trace the grains' states along the way)."""
     from yade.wrapper import Omega
     O = Omega()
     rank, size = 0, 1
@@ -64,6 +72,9 @@ def run_loaded(args):
     t0 = time.time()
     if rank == 0:
         O.load(args.load)
+        if args.dt_ulp:
+            import numpy as np
+            O.dt = float(np.nextafter(O.dt, np.inf))
         if args.vibrate > 0:
             walls = [b.id for b in O.bodies if b is not None and not b.dynamic]
             v = Vibration(cycles=args.vibrate, rampCycles=args.vibrate / 2)      # Gamma, frequency, axis: the defaults
@@ -75,19 +86,36 @@ def run_loaded(args):
     # computes them serially, and as the distributed settle() does (sums over the grains
     # each worker owns, before the merge)
     stab, chunks = [], [1, args.steps - 1] if args.steps > 1 else [args.steps]
+    if args.trace > 0 and args.steps > 1:
+        k, rest = args.trace, args.steps - 1
+        chunks = [1] + [k] * (rest // k) + ([rest % k] if rest % k else [])
+    trace, done = [], 0
+
+    def states(owner):
+        # id -> (position, orientation (x, y, z, w)) of the dynamic grains this rank owns
+        return {b.id: tuple(b.state.pos) + tuple(b.state.ori) for b in O.bodies
+                if b is not None and b.dynamic and not getattr(b, 'isSubdomain', False) and owner(b)}
     if args.serial:
         from yade import utils
         for n in chunks:
             runSteps(O, n)
+            done += n
             stab.append([utils.unbalancedForce(), utils.kineticEnergy(),
                          max_speed(O, [b.id for b in O.bodies if b is not None and b.dynamic])])
+            if args.trace > 0:
+                trace.append((done, states(lambda b: True)))
     else:
         # mpi.run's steps
         sess = mpi.Session(mpi.columns if args.split == 'columns' else mpi.stripes, args.reallocate)
         sess.begin(*sess.collective(lambda: mpi.grain_extent(O)))
         for n in chunks:
             sess.run(n)
+            done += n
             stab.append(list(sess.sums((0., 0., -GRAVITY))[:3]))
+            if args.trace > 0:
+                every = sess.mp.comm.gather(states(lambda b: b.subdomain == rank), root=0)
+                if rank == 0:
+                    trace.append((done, {i: x for d in every for i, x in d.items()}))
         check = sess.end()
     wall = time.time() - t0
     if rank != 0:
@@ -95,7 +123,16 @@ def run_loaded(args):
     os.makedirs(args.out, exist_ok=True)
     snap = analysis.snapshot_from_scene(O)
     snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
+    if trace:
+        import numpy as np
+        ids = sorted(trace[0][1])
+        if any(sorted(d) != ids for _, d in trace):
+            raise RuntimeError('mpi_deposit --trace: the grains owned changed between records')
+        x = np.array([[d[i] for i in ids] for _, d in trace])
+        np.savez_compressed(os.path.join(args.out, 'trace.npz'), ids=np.array(ids), steps=np.array([n for n, _ in trace]),
+                            pos=x[:, :, :3], ori=x[:, :, 3:])
     files.write_json({'ranks': size, 'serial': bool(args.serial), 'from': args.load, 'steps': args.steps,
+                      'dt': O.dt, 'dt_ulp': bool(args.dt_ulp), 'vibrate': args.vibrate, 'trace': args.trace,
                       'wall_time_s': wall, 'n_grains': snap.n_grains, 'check': check,
                       'stability': [dict(zip(('unbalancedForce', 'kineticEnergy', 'maxSpeed'), x)) for x in stab],
                       'real_interactions': O.interactions.countReal()}, os.path.join(args.out, 'summary.json'))
