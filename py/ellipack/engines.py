@@ -214,6 +214,7 @@ def addInteractionSorter(O=None, order='space'):
     (``'space'`` or ``'memory'``). Raises ValueError if the engine list has no
     InsertionSortCollider, or more than one of either."""
     O = O or _w.Omega()
+    fresh = _w.InteractionSorter(order=order)     # a bad order raises here, before any change
     eng = list(O.engines)
     colliders = [k for k, e in enumerate(eng) if isinstance(e, _w.InsertionSortCollider)]
     sorters = [e for e in eng if isinstance(e, _w.InteractionSorter)]
@@ -221,12 +222,10 @@ def addInteractionSorter(O=None, order='space'):
         raise ValueError('addInteractionSorter needs exactly one InsertionSortCollider and at most one '
                          'InteractionSorter in O.engines, found %d and %d' % (len(colliders), len(sorters)))
     if sorters:
-        sorter = sorters[0]
-    else:
-        sorter = _w.InteractionSorter()
-        O.engines = eng[:colliders[0] + 1] + [sorter] + eng[colliders[0] + 1:]
-    sorter.order = order
-    return sorter
+        sorters[0].order = order
+        return sorters[0]
+    O.engines = eng[:colliders[0] + 1] + [fresh] + eng[colliders[0] + 1:]
+    return fresh
 
 
 @functools.lru_cache(maxsize=4096)

@@ -89,6 +89,9 @@ def test_add_interaction_sorter_to_a_running_scene(O):
     for _ in range(20):
         O.step()
     assert s.nSorted >= 1
+    with pytest.raises(ValueError, match="'space' or 'memory'"):
+        ellipack.addInteractionSorter(O, order='spatial')
+    assert s.order == 'space'
     O.engines = [e for e in O.engines if e.__class__.__name__ != 'InsertionSortCollider']
     with pytest.raises(ValueError, match='exactly one InsertionSortCollider'):
         ellipack.addInteractionSorter(O)
