@@ -17,6 +17,8 @@ import os
 import sys
 import time
 
+import numpy as np
+
 import ellipack  # noqa: F401  (every rank: the plugin must be loaded before mpy splits the scene)
 from ellipack import analysis, files
 from ellipack.deposit import (DEFAULT_DT_SAFETY, Box, Family, Fixed, Mixture, Oblate, Prolate, Stability,
@@ -73,7 +75,6 @@ def run_loaded(args):
     if rank == 0:
         O.load(args.load)
         if args.dt_ulp:
-            import numpy as np
             O.dt = float(np.nextafter(O.dt, np.inf))
         if args.vibrate > 0:
             walls = [b.id for b in O.bodies if b is not None and not b.dynamic]
@@ -124,7 +125,6 @@ def run_loaded(args):
     snap = analysis.snapshot_from_scene(O)
     snap.to_npz(os.path.join(args.out, 'snapshot.npz'))
     if trace:
-        import numpy as np
         ids = sorted(trace[0][1])
         if any(sorted(d) != ids for _, d in trace):
             raise RuntimeError('mpi_deposit --trace: the grains owned changed between records')
