@@ -58,7 +58,10 @@ def parse(argv):
     ap.add_argument('--vibrate', type=float, default=0., metavar='CYCLES',
                     help='--from: shake the loaded scene\'s walls vertically for CYCLES cycles (Gamma 1.5, 60 Hz, '
                          'ramp of CYCLES/2): a VibrationEngine in the engine list')
-    return ap.parse_args(argv)
+    args = ap.parse_args(argv)
+    if args.load is not None and not os.path.isfile(args.load):
+        ap.error('--from: no such file: %s' % args.load)
+    return args
 
 
 def run_loaded(args):
@@ -66,14 +69,19 @@ def run_loaded(args):
     (and with --trace the grains' states along the way)."""
     from yade.wrapper import Omega
     O = Omega()
-    rank, size = 0, 1
+    rank, size, sess = 0, 1, None
     if not args.serial:
         from ellipack import mpi
         rank, size = mpi.rank(), mpi.size()
+        sess = mpi.Session(mpi.columns if args.split == 'columns' else mpi.stripes, args.reallocate)
     from ellipack.protocol import GRAVITY, max_speed, runSteps
     t0 = time.time()
-    if rank == 0:
-        O.load(args.load)
+
+    def prepare():
+        try:
+            O.load(args.load)
+        except RuntimeError as e:
+            raise RuntimeError('mpi_deposit --from %s: not a saved YADE scene (%s)' % (args.load, e)) from None
         if args.dt_ulp:
             O.dt = float(np.nextafter(O.dt, np.inf))
         if args.vibrate > 0:
@@ -82,6 +90,12 @@ def run_loaded(args):
             O.engines = list(O.engines) + [ellipack.VibrationEngine(
                 ids=walls, Gamma=v.Gamma, frequency=v.frequency, cycles=v.cycles, rampCycles=v.rampCycles,
                 axis=tuple(v.axis), label='vibration')]
+    # under mpy the master loads, and an error there (a missing or unreadable file) is raised
+    # on every rank: the workers would otherwise wait for the master in MPI forever
+    if sess is None:
+        prepare()
+    else:
+        sess.collective(prepare)
     check = None
     # the stability criterion's figures after the first step and at the end: as settle()
     # computes them serially, and as the distributed settle() does (sums over the grains
@@ -107,7 +121,6 @@ def run_loaded(args):
                 trace.append((done, states(lambda b: True)))
     else:
         # mpi.run's steps
-        sess = mpi.Session(mpi.columns if args.split == 'columns' else mpi.stripes, args.reallocate)
         sess.begin(*sess.collective(lambda: mpi.grain_extent(O)))
         for n in chunks:
             sess.run(n)

@@ -55,15 +55,17 @@ def mpiexec():
     return cmd
 
 
-def run(cmd, timeout=900):
+def run(cmd, timeout=900, check=True):
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
-    assert p.returncode == 0, 'command failed: %s\n%s\n%s' % (' '.join(cmd), p.stdout[-4000:], p.stderr[-4000:])
+    if check:
+        assert p.returncode == 0, 'command failed: %s\n%s\n%s' % (' '.join(cmd), p.stdout[-4000:], p.stderr[-4000:])
     return p
 
 
-def yade_script(args, ranks=None):
-    cmd = (mpiexec() + ['-n', str(ranks)] if ranks else []) + ['yade', '-n', '-x', SCRIPT] + args
-    return run(cmd)
+def yade_script(args, ranks=None, script=SCRIPT, **kw):
+    """``yade -n -x script args`` (under ``mpiexec -n ranks`` if given); ``kw``: run()'s."""
+    cmd = (mpiexec() + ['-n', str(ranks)] if ranks else []) + ['yade', '-n', '-x', script] + args
+    return run(cmd, **kw)
 
 
 def load(d):
@@ -161,14 +163,34 @@ def test_an_engine_error_on_one_rank_ends_the_job(pile, bad):
     """An engine raising on one rank (a worker, or the master) inside mpy.mpirun: the other
     ranks wait for it in MPI, so without ellipack.mpi's abort the job hangs (it did: the
     subprocess timeout below). The job must end, non-zero, with that rank's error."""
-    cmd = mpiexec() + ['-n', '3', 'yade', '-n', '-x', os.path.join(os.path.dirname(__file__), 'mpy_worker_failure.py'),
-                       pile[1], str(bad)]
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300, stdin=subprocess.DEVNULL)
+    p = yade_script([pile[1], str(bad)], ranks=3, script=os.path.join(os.path.dirname(__file__), 'mpy_worker_failure.py'),
+                    timeout=300, check=False)
     out = p.stdout + p.stderr
     assert p.returncode != 0, out[-3000:]
     assert 'ellipack.mpi: rank %d of 3 failed in mpy.mpirun' % bad in out, out[-3000:]
     assert 'PyRunner error' in out or 'injected engine failure' in out, out[-3000:]
     assert 'past the failing run' not in out
+
+
+def test_a_master_error_before_the_split_ends_the_job(tmp_path):
+    """``--from`` a file that is not a saved scene: the master's O.load raises before any mpy
+    call, while the workers wait for it in MPI. Loading through Session.collective raises the
+    master's error on every rank (measured: the job ends in 3.6 s; with the load on the master
+    alone it hung until the timeout killed it at 90 s)."""
+    bad = tmp_path / 'not_a_scene.yade.gz'
+    bad.write_text('not a scene')
+    p = yade_script(['--from', str(bad), '--steps', '10', '--out', str(tmp_path / 'out')], ranks=3, timeout=300, check=False)
+    out = p.stdout + p.stderr
+    assert p.returncode != 0, out[-3000:]
+    # the master's error, naming the file (raised on every rank; mpiexec may stop the others before they print)
+    assert "mpi_deposit --from %s: not a saved YADE scene" % bad in out, out[-3000:]
+    assert not (tmp_path / 'out').exists()
+
+
+def test_a_missing_scene_file_is_named():
+    p = yade_script(['--from', '/nonexistent/packing.yade.gz', '--serial'], check=False, timeout=300)
+    assert p.returncode != 0
+    assert '--from: no such file: /nonexistent/packing.yade.gz' in p.stderr, p.stderr[-2000:]
 
 
 def test_vibrated_layer_runs_and_matches_serial_statistically(tmp_path):
