@@ -3,6 +3,8 @@
 On :class:`ellipack.analysis.Snapshot` arrays only (no YADE):
 
 * :func:`mean_se` — mean and standard error over seeds;
+* :func:`difference`, :func:`paired_difference` — two sets of runs compared: the
+  difference of their means with its standard error, unpaired or paired by seed;
 * :func:`seed_list` — the seeds of a study from a command-line text such as ``1-8,12``;
 * :func:`first_peak` — height and position of the first g(r) peak;
 * :func:`rdf_near` — g(r) at short range around the grains of a window, neighbours
@@ -22,7 +24,7 @@ import numpy as np
 
 from .analysis import equivalent_diameter, volume_inside_window
 
-__all__ = ['mean_se', 'seed_list', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D',
+__all__ = ['mean_se', 'difference', 'paired_difference', 'seed_list', 'first_peak', 'rdf_near', 'window_quality', 'phi_uncertainty', 'MIN_WIDTH_D',
            'MIN_GRAINS']
 
 #: a window narrower than this many mean equivalent diameters (on any side) is flagged
@@ -38,6 +40,29 @@ def mean_se(values):
     if n == 0:
         return float('nan'), float('nan'), 0
     return float(a.mean()), (float(a.std(ddof=1) / math.sqrt(n)) if n > 1 else float('nan')), n
+
+
+def difference(a, b):
+    """Unpaired difference of the means of two sets of independent runs:
+    ``(mean(a) - mean(b), SE, n_a, n_b)`` with SE = sqrt(SE_a² + SE_b²) (each SE from
+    :func:`mean_se`; NaN if either set has fewer than 2 finite values)."""
+    ma, sa, na = mean_se(a)
+    mb, sb, nb = mean_se(b)
+    return ma - mb, math.sqrt(sa * sa + sb * sb), na, nb
+
+
+def paired_difference(a, b):
+    """Difference paired by seed: ``a`` and ``b`` map a seed to a value or a list of values
+    (several runs of that seed, e.g. two round-off samples of one serial process). For each
+    seed in both, d_s = mean(a[s]) - mean(b[s]); returns ``(mean(d), SE(d), n_seeds)``
+    (:func:`mean_se` over the seeds). Pairing removes the seed-to-seed scatter that both sets
+    share (the same mixture, placement and first layer)."""
+    def avg(v):
+        x = [float(u) for u in (v if isinstance(v, (list, tuple, np.ndarray)) else [v])
+             if u is not None and np.isfinite(u)]
+        return sum(x) / len(x) if x else float('nan')
+    common = sorted(set(a) & set(b))
+    return mean_se([avg(a[s]) - avg(b[s]) for s in common])
 
 
 def seed_list(text):

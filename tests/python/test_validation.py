@@ -22,6 +22,24 @@ def test_mean_se():
     assert math.isnan(validation.mean_se([1.0])[1])
 
 
+def test_difference_and_paired_difference():
+    d, se, na, nb = validation.difference([0.60, 0.62], [0.58, 0.60, 0.62, 0.60])
+    assert (na, nb) == (2, 4)
+    assert d == pytest.approx(0.01)
+    # SE_a = 0.01; SE_b = sqrt(0.0008 / 3) / 2
+    assert se == pytest.approx(math.sqrt(0.01 ** 2 + 0.0008 / 3 / 4))
+    # per seed: 0.60 - mean(0.58, 0.60) = 0.01 and 0.62 - 0.60 = 0.02; seed 3 is in one set only
+    m, se, n = validation.paired_difference({1: 0.60, 2: 0.62, 3: 0.9}, {1: [0.58, 0.60], 2: [0.60]})
+    assert n == 2 and m == pytest.approx(0.015) and se == pytest.approx(0.005)
+    # a scatter the two sets share by seed cancels in the pairing, not in the unpaired difference
+    base = {s: 0.1 * (-1) ** s * s for s in range(1, 9)}
+    a = {s: v + 0.01 for s, v in base.items()}
+    d, se, _, _ = validation.difference(list(a.values()), list(base.values()))
+    m, pse, n = validation.paired_difference(a, base)
+    assert d == pytest.approx(0.01) and se > 0.1
+    assert (m, n) == (pytest.approx(0.01), 8) and pse == pytest.approx(0, abs=1e-12)
+
+
 def test_seed_list():
     assert validation.seed_list('1-4,9') == [1, 2, 3, 4, 9]
     assert validation.seed_list('7') == [7]
