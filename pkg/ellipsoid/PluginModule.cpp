@@ -106,10 +106,12 @@ namespace {
 	}
 
 	// L such that L / sqrt(E/ρ) is the P-wave-like critical time step (kernel/TimeStep.hpp)
-	Real timeStepLength(const Vector3r& semiAxes)
+	Real timeStepLength(const Vector3r& semiAxes, const Vector3r& inertiaScale)
 	{
 		Ellipsoid::checkSemiAxes(semiAxes);
-		return ellipack::kernel::timeStepLength(semiAxes);
+		if (!(inertiaScale.allFinite() && inertiaScale.minCoeff() > 0))
+			throw std::invalid_argument("inertiaScale must be finite and > 0 about every axis");
+		return ellipack::kernel::timeStepLength(semiAxes, inertiaScale);
 	}
 
 	ellipack::kernel::Ellipsoid<Real> toKernel(const Vector3r& pos, const Quaternionr& ori, const Vector3r& semiAxes)
@@ -186,8 +188,8 @@ BOOST_PYTHON_MODULE(_ellipack)
 	py::def("_boFunctorEnlargeFactor", &yade::boFunctorEnlargeFactor, "aabbEnlargeFactor of a Bo1_Ellipsoid_Aabb as read by C++.");
 	py::def("massProperties", &yade::massProperties, (py::arg("semiAxes"), py::arg("density") = 1.0),
 	        "(volume [m³], principal inertia [kg·m²] about the body axes) of an ellipsoid with the given semi-axes [m] and density [kg/m³].");
-	py::def("timeStepLength", &yade::timeStepLength, py::arg("semiAxes"),
-	        "Length L [m] such that L/sqrt(E/ρ) is the P-wave-like critical time step of an ellipsoid with these semi-axes [m]: sqrt(abc/q) with q the largest value over the surface of h(1 + m (x×n)ᵀI⁻¹(x×n)) (support distance h, lever arm x×n of a contact normal; kernel/TimeStep.hpp). The radius for a sphere.");
+	py::def("timeStepLength", &yade::timeStepLength, (py::arg("semiAxes"), py::arg("inertiaScale") = yade::Vector3r(1, 1, 1)),
+	        "Length L [m] such that L/sqrt(E/ρ) is the P-wave-like critical time step of an ellipsoid with these semi-axes [m]: sqrt(abc/q) with q the largest value over the surface of h(1 + m (x×n)ᵀI⁻¹(x×n)) (support distance h, lever arm x×n of a contact normal; kernel/TimeStep.hpp). The radius for a sphere. inertiaScale: the principal inertia about each body axis as a multiple of the solid ellipsoid's (a scaled rotational inertia, deposit(inertiaScale=...)).");
 	py::def("contact", &yade::contact,
 	        (py::arg("pos1"), py::arg("ori1"), py::arg("semiAxes1"), py::arg("pos2"), py::arg("ori2"), py::arg("semiAxes2"),
 	         py::arg("accuracy") = "balanced", py::arg("tolerance") = -1., py::arg("maxIterations") = -1, py::arg("warmNormal") = py::object()),

@@ -48,10 +48,12 @@ if getattr(_buildinfo, 'HAVE_GL', False):      # built with YADE's OpenGL view (
 # YADE-backed functions: name -> module defining it
 _FUNCTIONS = {'ellipsoid': 'bodies', 'massProperties': 'bodies', 'contact': '_ellipack',
               'overlap': '_ellipack', 'timeStepLength': '_ellipack', 'engines': 'engines',
-              'criticalTimeStep': 'engines', 'checkTimeStep': 'engines', 'addInteractionSorter': 'engines'}
+              'criticalTimeStep': 'engines', 'checkTimeStep': 'engines', 'addInteractionSorter': 'engines',
+              'inertiaScaleOf': 'engines'}
 
 __all__ = list(CLASSES) + ['ellipsoid', 'massProperties', 'contact', 'overlap', 'engines',
-                           'addInteractionSorter', 'criticalTimeStep', 'checkTimeStep', 'timeStepLength']
+                           'addInteractionSorter', 'criticalTimeStep', 'checkTimeStep', 'timeStepLength',
+                           'inertiaScaleOf']
 
 
 def _yade_on_path():

@@ -113,6 +113,8 @@ class DepositResult:
     atRest: bool = False
     #: how the spheres were treated: 'yade' or 'matched' (``deposit``'s ``spheres``); None for ellipsoids
     sphereMode: Optional[str] = None
+    #: the grains' rotational inertia as a multiple of the solid grain's (``deposit``'s ``inertiaScale``)
+    inertiaScale: float = 1.0
 
     @property
     def familyOf(self):
@@ -123,7 +125,8 @@ class DepositResult:
         return scene.snapshot_from_scene(O, container=self.container.info(), families=self.familyOf)
 
     def info(self):
-        return {'spheres': self.spheres, 'sphereMode': self.sphereMode, 'seed': self.seed, 'steps': self.steps, 'atRest': self.atRest,
+        return {'spheres': self.spheres, 'sphereMode': self.sphereMode, 'inertiaScale': self.inertiaScale,
+                'seed': self.seed, 'steps': self.steps, 'atRest': self.atRest,
                 'n_grains': {k: len(v) for k, v in self.bodiesByFamily.items()},
                 'timings': self.timings, 'layers': self.layers, 'container': self.container.info(),
                 'mixture': self.mixture.describe()}
@@ -224,6 +227,7 @@ class _Deposition:
         self.stability, self.spheres, self.dtSafety, self.accuracy = stability, spheres, dtSafety, accuracy
         self.damping, self.checkpointDir, self.say = damping, checkpointDir, say
         self.sphereMode, self.engineOptions, self.onEngines, self.timeStep = 'yade', {}, None, None
+        self.inertiaScale = 1.0         # the grains' rotational inertia × this (deposit's inertiaScale)
         self.record = record            # ellipack.record.Recorder or None
         self.statePath = os.path.join(checkpointDir, 'state.json') if checkpointDir else None
         self.st = None
@@ -324,6 +328,9 @@ class _Deposition:
         else:
             bodies = [ellipsoid(p, g.semiAxes, orientation=q, material=mats[g.family], color=colors[g.family])
                       for g, p, q in placed]
+        if self.inertiaScale != 1.0:
+            for b in bodies:
+                b.state.inertia = b.state.inertia * self.inertiaScale
         ids = O.bodies.append(bodies)
         for (g, _, _), i in zip(placed, ids):
             st.bodiesByFamily[g.family].append(i)
@@ -385,7 +392,7 @@ class _Deposition:
 def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=None, stability=None,
             checkpointDir=None, resume=False, spheres=False, progress=print, dtSafety=DEFAULT_DT_SAFETY,
             accuracy='balanced', damping=DEFAULT_DAMPING, wallMaterial=None, maxTries=2000, O=None,
-            engineOptions=None, onEngines=None, timeStep=None, record=None):
+            engineOptions=None, onEngines=None, timeStep=None, record=None, inertiaScale=1.0):
     """Deposit ``mixture`` into ``container`` layer by layer up to ``targetHeight`` [m].
 
     :param targetHeight: sets the grain volume: 0.6 × container area × targetHeight (the
@@ -418,6 +425,13 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     :param record: an :class:`ellipack.record.Recorder`: VTK time series of the grains
         during the whole deposition (frames labelled with the phase: ``layer k``, ``final
         vibration``, ``final relaxation``); its engine is removed at the end
+    :param inertiaScale: every grain's rotational inertia × this (1: the solid grain's).
+        The critical time step of elongated and flat grains is set by contacts that drive
+        rotation, so a larger inertia lengthens it (``criticalTimeStep`` reads each body's
+        inertia): a 4:1 prolate's step is 1.29 × longer at 2.5. It changes the dynamics
+        (grains turn slower under the same torques) but not the equilibrium of a packing at
+        rest; its measured effect on φ, Z and the steps to rest: doc/validation.md §3.
+        Spheres' time step does not depend on it (central contacts)
     :return: :class:`DepositResult`; the packed scene stays in ``O``
     """
     O = O or scene.wrapper.Omega()
@@ -426,6 +440,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
         raise ValueError("spheres must be False, True, 'yade' or 'matched', got %r" % (spheres,))
     if timeStep is not None and not (isinstance(timeStep, (int, float)) and math.isfinite(timeStep) and timeStep > 0):
         raise ValueError('timeStep must be a finite number > 0 [s], got %r' % (timeStep,))
+    inertiaScale = positive('inertiaScale', inertiaScale)
     if onEngines is not None and not callable(onEngines):
         raise TypeError('onEngines must be callable (O, engines), got %r' % (onEngines,))
     targetHeight, layerThickness, Rmax, stability, dtSafety = _validate(
@@ -438,6 +453,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                       checkpointDir, progress or (lambda s: None), record)
     run.sphereMode = 'matched' if spheres == 'matched' else 'yade'
     run.engineOptions, run.onEngines, run.timeStep = dict(engineOptions or {}), onEngines, timeStep
+    run.inertiaScale = float(inertiaScale)
     resumed = bool(resume and run.resume())
     if not resumed:
         run.start(seed, wallMaterial)
@@ -461,4 +477,4 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                          layers=st.layers, timings={'layers': st.elapsed, 'final': t_final,
                                                     'total': time.time() - t_start, 'dt': O.dt, 'steps': st.steps},
                          steps=st.steps, seed=int(seed), atRest=ok,
-                         sphereMode=run.sphereMode if spheres else None)
+                         sphereMode=run.sphereMode if spheres else None, inertiaScale=run.inertiaScale)

@@ -229,8 +229,25 @@ def addInteractionSorter(O=None, order='space'):
 
 
 @functools.lru_cache(maxsize=4096)
-def _timeStepLength(semiAxes):
-    return _ellipack.timeStepLength(semiAxes)
+def _timeStepLength(semiAxes, inertiaScale=(1., 1., 1.)):
+    return _ellipack.timeStepLength(semiAxes, inertiaScale)
+
+
+def inertiaScaleOf(b):
+    """A body's principal inertia about its axes as a multiple of the solid ellipsoid's of
+    its mass and semi-axes (m/5 (b²+c², a²+c², a²+b²)): (1, 1, 1) for a body made by
+    :func:`ellipack.ellipsoid` (within 1e-9, so rounding does not count as scaling);
+    ``deposit(inertiaScale=k)`` makes it (k, k, k)."""
+    s, m, inertia = tuple(b.shape.semiAxes), b.state.mass, tuple(b.state.inertia)
+    if not m > 0:                       # no dynamics of its own: the solid ellipsoid's time step
+        return (1., 1., 1.)
+    solid = _ellipack.massProperties(s, 1.0)
+    k = tuple(inertia[i] / (m / solid[0] * solid[1][i]) for i in range(3))
+    if all(abs(x - 1) <= 1e-9 for x in k):
+        return (1., 1., 1.)
+    if not all(math.isfinite(x) and x > 0 for x in k):
+        raise ValueError('body #%d: inertia %r and mass %r give no positive finite inertia scale' % (b.id, inertia, m))
+    return k
 
 
 #: overlap, as a fraction of a grain's smallest semi-axis, up to which the time step of a
@@ -302,7 +319,7 @@ def _bodyCriticalTimeStep(b, hertzOverlap=None):
     if name != 'Ellipsoid':
         return None
     s = tuple(b.shape.semiAxes)
-    dt = _timeStepLength(s) / c
+    dt = _timeStepLength(s, inertiaScaleOf(b)) / c
     if hertzOverlap:
         dt /= math.sqrt(_hertzStiffnessFactor(s, float(getattr(mat, 'poisson', 0.)), float(hertzOverlap)))
     return dt
@@ -318,7 +335,10 @@ def criticalTimeStep(O=None, hertz=None, hertzOverlap=HERTZ_OVERLAP):
     and rotation (generalised inverse mass 1/m + (x×n)ᵀI⁻¹(x×n)). Equal to the radius
     for a sphere; 0.65 r_eq for a 2:1 prolate, 0.23 r_eq for a 20:1 needle (r_eq the
     equivalent radius). Stability measured in doc/contacts.md. Use a fraction of it
-    (e.g. 0.3) as ``O.dt``.
+    (e.g. 0.3) as ``O.dt``. An ellipsoid's ``I`` is its ``state.inertia``: a scaled
+    rotational inertia (``deposit(inertiaScale=k)``, :func:`inertiaScaleOf`) lengthens the
+    time step of elongated and flat grains (4:1 prolate: 0.428 r_eq at k = 1, 0.553 r_eq at
+    k = 2.5); the mass is taken as ρV.
 
     :param hertz: the scene's contacts are Hertz-Mindlin (``engines(law='hertz')``); None:
         True when ``O.engines`` run a ``Law2_ScGeom_MindlinPhys_*`` law (:func:`usesHertz`).

@@ -39,6 +39,8 @@ import time
 
 import numpy as np
 
+from ._checks import positive
+
 __all__ = ['deposit', 'run', 'Session', 'grain_extent', 'columns', 'stripes', 'mpi_engines', 'stability_sums',
            'rank', 'size', 'MpiDepositResult']
 
@@ -255,12 +257,12 @@ def _mpi_deposition_class():
 
 def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=None, stability=None,
             spheres=False, progress=print, dtSafety=None, accuracy='balanced', damping=None,
-            wallMaterial=None, maxTries=2000, reallocate=0, split=None):
+            wallMaterial=None, maxTries=2000, reallocate=0, split=None, inertiaScale=1.0):
     """:func:`ellipack.deposit.deposit` under ``yade.mpy``: call it on every rank of
     ``mpiexec -n N yade -n -x script.py`` (N >= 2: rank 0 holds the container, ranks
     1 … N-1 the grains) with the same arguments.
 
-    Same parameters and protocol as the serial function (no checkpoints; the same seed
+    Same parameters and protocol as the serial function (incl. ``inertiaScale``; no checkpoints; the same seed
     gives the same grains and placements; ``dtSafety`` and ``damping`` None: the serial
     function's defaults), plus ``reallocate``:
     ``mpy.REALLOCATE_FREQUENCY`` (0: grains stay in the subdomain they were given at the
@@ -292,10 +294,12 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     targetHeight, layerThickness, Rmax, stability, dtSafety = serial._validate(
         mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety, accuracy, damping,
         None, False)
+    inertiaScale = positive('inertiaScale', inertiaScale)
     say = (progress or (lambda s: None)) if sess.master else (lambda s: None)
     run = _mpi_deposition_class()(sess, mixture, container, vibration, stability, bool(spheres), dtSafety,
                                   accuracy, damping, None, say)
     run.sphereMode = 'matched' if spheres == 'matched' else 'yade'
+    run.inertiaScale = float(inertiaScale)
     run.start(seed, wallMaterial)
     nLayers = int(math.ceil(targetHeight / layerThickness))
     volume = serial._PHI_LAYER * container.area() * targetHeight / nLayers
@@ -311,7 +315,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                                spheres=bool(spheres), layers=st.layers,
                                timings={'layers': st.elapsed, 'final': t_final, 'total': time.time() - t_start,
                                         'dt': O.dt, 'steps': st.steps},
-                               steps=st.steps, seed=int(seed), atRest=ok)
+                               steps=st.steps, seed=int(seed), atRest=ok, inertiaScale=run.inertiaScale)
     res.mpi = run.log
     return res
 

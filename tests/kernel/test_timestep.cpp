@@ -11,21 +11,22 @@ namespace {
 
 // q at the surface point (a sinθ cosφ, b sinθ sinφ, c cosθ): normal from the gradient of the
 // implicit function, inertia from the closed form, the lever arm from the point itself.
-double qAtPoint(const Vec3d& s, double th, double ph)
+// k: the inertia about each body axis as a multiple of the solid ellipsoid's.
+double qAtPoint(const Vec3d& s, double th, double ph, const Vec3d& k = Vec3d::Ones())
 {
 	const Vec3d x(s[0] * std::sin(th) * std::cos(ph), s[1] * std::sin(th) * std::sin(ph), s[2] * std::cos(th));
 	const Vec3d n = Vec3d(x[0] / (s[0] * s[0]), x[1] / (s[1] * s[1]), x[2] / (s[2] * s[2])).normalized();
 	const double m = 4. / 3. * M_PI * s[0] * s[1] * s[2]; // unit density
-	const Vec3d  I = m / 5. * Vec3d(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]);
+	const Vec3d  I = m / 5. * Vec3d(s[1] * s[1] + s[2] * s[2], s[0] * s[0] + s[2] * s[2], s[0] * s[0] + s[1] * s[1]).cwiseProduct(k);
 	const Vec3d  t = x.cross(n);
 	return x.dot(n) * (1. + m * (t[0] * t[0] / I[0] + t[1] * t[1] / I[1] + t[2] * t[2] / I[2]));
 }
 
-double bruteMax(const Vec3d& s, int N)
+double bruteMax(const Vec3d& s, int N, const Vec3d& k = Vec3d::Ones())
 {
 	double mx = 0;
 	for (int i = 0; i <= N; ++i)
-		for (int j = 0; j <= N; ++j) mx = std::max(mx, qAtPoint(s, M_PI / 2 * i / N, M_PI / 2 * j / N));
+		for (int j = 0; j <= N; ++j) mx = std::max(mx, qAtPoint(s, M_PI / 2 * i / N, M_PI / 2 * j / N, k));
 	return mx;
 }
 
@@ -70,4 +71,21 @@ TEST(TimeStep, ElongationShortensTheLength)
 		last = L;
 	}
 	EXPECT_NEAR(timeStepLength(Vec3d(1, 1, 1)), 1.0, 1e-14);
+}
+
+TEST(TimeStep, ScaledRotationalInertiaMatchesBruteForce)
+{
+	// a larger rotational inertia weakens the contacts that drive rotation: a longer step for
+	// elongated and flat grains, none for a sphere (central contacts), and the solid
+	// ellipsoid's bitwise at scale 1
+	for (const Vec3d& s : { Vec3d(4, 1, 1), Vec3d(1, 4, 4), Vec3d(3, 2, 1), Vec3d(20, 1, 1) })
+		for (const Vec3d& k : { Vec3d(2.5, 2.5, 2.5), Vec3d(1, 3, 0.5) }) {
+			const double q = maxContactFrequencyFactor(s, k), qb = bruteMax(s, 1500, k);
+			EXPECT_GE(q, qb * (1 - 1e-12)) << s.transpose() << " / " << k.transpose();
+			EXPECT_LE(q, qb * (1 + 2e-5)) << s.transpose() << " / " << k.transpose();
+		}
+	const Vec3d p(4, 1, 1);
+	EXPECT_EQ(timeStepLength(p, Vec3d(1, 1, 1)), timeStepLength(p));
+	EXPECT_GT(timeStepLength(p, Vec3d(2.5, 2.5, 2.5)), 1.25 * timeStepLength(p));
+	EXPECT_NEAR(timeStepLength(Vec3d(1, 1, 1), Vec3d(3, 3, 3)), 1.0, 1e-14);
 }

@@ -406,8 +406,9 @@ def test_candidate_apart_keeps_separating_normal_and_becomes_contact(O, tmp_path
     assert np.array(i.geom.normal) == pytest.approx(np.array(ref['normal']), abs=1e-6)
 
 
-def _brute_time_step_length(s, n=600):
-    """sqrt(abc / max q) over a grid of surface points (independent of the kernel's search over normals)."""
+def _brute_time_step_length(s, n=600, k=1.0):
+    """sqrt(abc / max q) over a grid of surface points (independent of the kernel's search over
+    normals); k: the rotational inertia as a multiple of the solid ellipsoid's."""
     a, b, c = s
     th, ph = np.meshgrid(np.linspace(0, np.pi / 2, n), np.linspace(0, np.pi / 2, n))
     x = np.stack([a * np.sin(th) * np.cos(ph), b * np.sin(th) * np.sin(ph), c * np.cos(th)], -1).reshape(-1, 3)
@@ -415,8 +416,35 @@ def _brute_time_step_length(s, n=600):
     nrm /= np.linalg.norm(nrm, axis=1)[:, None]
     vol, _, inertia = ellipack.massProperties((a, b, c), 1.0)
     t = np.cross(x, nrm)
-    q = (x * nrm).sum(1) * (1 + vol * (t ** 2 / np.array(inertia)).sum(1))
+    q = (x * nrm).sum(1) * (1 + vol * (t ** 2 / (k * np.array(inertia))).sum(1))
     return math.sqrt(a * b * c / q.max())
+
+
+def test_critical_time_step_follows_a_scaled_rotational_inertia(O):
+    """criticalTimeStep reads each ellipsoid's state.inertia: a 4:1 prolate with its inertia
+    x 2.5 (deposit(inertiaScale=2.5)) gets the step of that inertia, from an independent
+    sampling of the surface; the solid one's is unchanged bitwise; a sphere's does not depend on it."""
+    material(O, young=1e8, density=2000)
+    c = math.sqrt(1e8 / 2000)
+    s = (0.02, 0.005, 0.005)
+    O.bodies.append(ellipsoid((0, 0, 0), s))
+    solid = criticalTimeStep()
+    assert solid * c == pytest.approx(_brute_time_step_length(s), rel=2e-5)
+    b = O.bodies[0]
+    b.state.inertia = b.state.inertia * 2.5
+    assert ellipack.inertiaScaleOf(b) == pytest.approx((2.5, 2.5, 2.5), rel=1e-12)
+    scaled = criticalTimeStep()
+    assert scaled * c == pytest.approx(_brute_time_step_length(s, k=2.5), rel=2e-5)
+    assert scaled / solid == pytest.approx(0.5527 / 0.4278, rel=1e-3)      # L/r_eq 0.428 -> 0.553
+    b.state.inertia = b.state.inertia / 2.5
+    assert criticalTimeStep() == solid
+    O.reset()
+    material(O, young=1e8, density=2000)
+    O.bodies.append(ellipsoid((0, 0, 0), (0.01, 0.01, 0.01)))
+    O.bodies[0].state.inertia = O.bodies[0].state.inertia * 3
+    assert criticalTimeStep() * c == pytest.approx(0.01, rel=1e-13)
+    with pytest.raises(ValueError, match='inertiaScale'):
+        ellipack.timeStepLength(s, (1, 0, 1))
 
 
 def test_critical_time_step_sphere_limit_and_elongated(O):

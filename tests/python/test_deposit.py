@@ -207,7 +207,31 @@ def test_bad_parameters(O):
         Vibration(frequency=0)
     with pytest.raises(ValueError, match='resume'):
         deposit(mix, box, targetHeight=10 * mm, layerThickness=8 * mm, resume=True, progress=None)
+    for bad in (0, -1., float('nan'), float('inf'), True, '2'):
+        with pytest.raises((ValueError, TypeError), match='inertiaScale'):
+            deposit(mix, box, targetHeight=10 * mm, layerThickness=8 * mm, inertiaScale=bad, progress=None)
     # too many grains for the slab under a cylinder top: clear error
     with pytest.raises(ValueError, match='container top|could not place'):
         deposit(mix, Cylinder((0, 0, 0), 8 * mm, 12 * mm), targetHeight=11 * mm, layerThickness=11 * mm,
                 progress=None)
+
+
+def test_inertia_scale_lengthens_the_time_step_of_elongated_grains(O):
+    """deposit(inertiaScale=2.5): every grain's inertia is 2.5 x the solid grain's, and the
+    time step of a 4:1 prolate follows (L/r_eq 0.428 -> 0.553, an independent surface
+    sampling: test_contacts); the grains and their placement are the same."""
+    from ellipack.deposit import Spheroid
+    mix = Mixture([Family('p4', 1.0, Fixed(3 * mm), Spheroid(4.0))])
+    box = Box((0, 0, 0), (16 * mm, 16 * mm, 30 * mm))
+    runs = {}
+    for k in (1.0, 2.5):
+        res = deposit(mix, box, 8 * mm, 8 * mm, seed=1, O=O, inertiaScale=k, progress=None,
+                      stability=Stability(maxSteps=100, checkEvery=100))
+        ids = res.bodiesByFamily['p4']
+        solid = [ellipack.massProperties(tuple(O.bodies[i].shape.semiAxes), O.bodies[i].mat.density)[2] for i in ids]
+        assert all(np.allclose(np.array(O.bodies[i].state.inertia), k * np.array(sol), rtol=1e-14, atol=0)
+                   for i, sol in zip(ids, solid))
+        assert res.inertiaScale == k and res.info()['inertiaScale'] == k
+        runs[k] = (O.dt, sorted(tuple(O.bodies[i].shape.semiAxes) for i in ids))
+    assert runs[2.5][1] == runs[1.0][1]
+    assert runs[2.5][0] / runs[1.0][0] == pytest.approx(0.5527 / 0.4278, rel=1e-3)

@@ -8,6 +8,8 @@
 // contact law the support distance h(n) = x·n as the radius, so that k ∝ E h
 // (FrictPhys: kn = 2 E1 h1 E2 h2 / (E1 h1 + E2 h2)), and with I = m/5 diag(b²+c², a²+c², a²+b²)
 //     ω²(n) ∝ (E/ρV) · q(n),   q(n) = h(n) · (1 + 5 Σ_i (x × n)_i² / (s_j² + s_k²))   [m].
+// (With the rotational inertia scaled by k_i about body axis i, I_i = k_i m/5 (s_j² + s_k²),
+// the 5 becomes 5/k_i in the i-th term: `inertiaScale`.)
 // For a sphere q ≡ r, so L = sqrt(V / (4/3 π q_max)) = sqrt(abc / q_max) is the length
 // with which L / sqrt(E/ρ) generalises YADE's P-wave time step r / sqrt(E/ρ) to
 // ellipsoids: the radius of a sphere, smaller for elongated or flat grains (tips are
@@ -46,11 +48,13 @@ namespace detail {
 } // namespace detail
 
 /// max over the surface of q(n) = h(n) (1 + m (x × n)ᵀ I⁻¹ (x × n)) [m] (see the header comment);
-/// semi-axes s > 0 (not checked: callers validate). ~1100 evaluations, ~50 µs.
-template <class T> T maxContactFrequencyFactor(const Vec3<T>& s)
+/// semi-axes s > 0, inertiaScale k > 0: I_i = k_i × the solid ellipsoid's (not checked: callers
+/// validate; k = 1 is the solid ellipsoid, bitwise). ~1100 evaluations, ~50 µs.
+template <class T> T maxContactFrequencyFactor(const Vec3<T>& s, const Vec3<T>& inertiaScale = Vec3<T>::Ones())
 {
 	const Vec3<T> s2(s[0] * s[0], s[1] * s[1], s[2] * s[2]);
-	const Vec3<T> w(T(5) / (s2[1] + s2[2]), T(5) / (s2[0] + s2[2]), T(5) / (s2[0] + s2[1]));
+	const Vec3<T> w(T(5) / ((s2[1] + s2[2]) * inertiaScale[0]), T(5) / ((s2[0] + s2[2]) * inertiaScale[1]),
+	                T(5) / ((s2[0] + s2[1]) * inertiaScale[2]));
 	constexpr int G = 12; // coarse grid: (G+1)² directions on each of the 3 faces
 	constexpr int K = 3;  // refined around the K best grid nodes
 	struct Node {
@@ -95,8 +99,12 @@ template <class T> T maxContactFrequencyFactor(const Vec3<T>& s)
 }
 
 /// Length L = sqrt(abc / q_max) [m] such that L / sqrt(E/ρ) is the P-wave-like critical time
-/// step of the ellipsoid (= the radius for a sphere; see the header comment).
-template <class T> T timeStepLength(const Vec3<T>& s) { return std::sqrt(s[0] * s[1] * s[2] / maxContactFrequencyFactor(s)); }
+/// step of the ellipsoid (= the radius for a sphere; see the header comment), with its
+/// rotational inertia scaled by inertiaScale about the body axes.
+template <class T> T timeStepLength(const Vec3<T>& s, const Vec3<T>& inertiaScale = Vec3<T>::Ones())
+{
+	return std::sqrt(s[0] * s[1] * s[2] / maxContactFrequencyFactor(s, inertiaScale));
+}
 
 } // namespace kernel
 } // namespace ellipack
