@@ -4,10 +4,12 @@ difference unpaired and paired by seed (doc/scale.md §4 was computed with it).
     PYTHONPATH=build/py /usr/bin/python3 scripts/compare_packings.py --a 'out/mpy_s*' --b 'out/serial_s*' --b 'out/pert_s*' \\
         --names mpy,serial [--regions] [--json compare.json]
 
-Each run is a folder holding ``summary.json`` (as ``scripts/mpi_deposit.py``,
-``scripts/sphere_limit.py`` and the studies write it: ``phi``, ``Z``, ``Z_all``, ``steps``,
-…) and, for ``--regions``, ``snapshot.npz``. A run's seed is its summary's ``seed``, else
-the number after ``_s`` in its folder name. Runs of one set that agree in every figure
+Each run is a folder holding ``summary.json`` (as ``scripts/mpi_deposit.py`` and
+``scripts/sphere_limit.py`` write it: ``phi``, ``Z``, ``Z_all``, ``steps``, …) and, for
+``--regions``, ``snapshot.npz``; or a study job's row ``NAME.json`` with its snapshot
+``NAME.npz`` beside it (``scripts/study_trends.py``; select the rows by their file names,
+e.g. ``'out/trends/inertia/*inertia=2.5*.json'``). A run's seed is its summary's ``seed``,
+else the number after ``_s`` at the end of its name. Runs of one set that agree in every figure
 are one deterministic run found twice (e.g. the same seed in two result folders): counted
 once. ``--a``/``--b`` may be given several times (their runs pooled); folders without a
 summary are skipped with a message.
@@ -36,7 +38,7 @@ import numpy as np
 from ellipack import files
 from ellipack.validation import difference, mean_se, paired_difference
 
-SUMMARY_FIGURES = ('phi', 'Z', 'Z_all', 'steps', 'n_grains')
+SUMMARY_FIGURES = ('phi', 'Z', 'Z_all', 'S', 'steps', 'time', 'n_grains')
 REGIONS = ('column', 'window', 'full_width', 'wall_band')
 
 
@@ -44,7 +46,8 @@ def seed_of(folder, summary):
     s = summary.get('seed')
     if isinstance(s, int) and not isinstance(s, bool):
         return s
-    m = re.search(r'_s(\d+)$', os.path.basename(os.path.normpath(folder)))
+    name = os.path.basename(os.path.normpath(folder))
+    m = re.search(r'_s(\d+)$', name[:-len('.json')] if name.endswith('.json') else name)
     if m is None:
         raise ValueError('%s: no seed (neither "seed" in summary.json nor _s<N> at the end of the folder name)' % folder)
     return int(m.group(1))
@@ -78,10 +81,14 @@ def region_fractions(snap):
 def load_set(patterns, regions):
     """The runs of the folders matching ``patterns``: {seed: [figures, ...]}, and the
     folders skipped or merged (messages)."""
-    folders = sorted({f for p in patterns for f in glob.glob(p) if os.path.isdir(f)})
+    folders = sorted({f for p in patterns for f in glob.glob(p)
+                      if os.path.isdir(f) or (os.path.isfile(f) and f.endswith('.json'))})
     runs, notes = {}, []
     for f in folders:
-        path = os.path.join(f, 'summary.json')
+        if os.path.isdir(f):
+            path, snap_path = os.path.join(f, 'summary.json'), os.path.join(f, 'snapshot.npz')
+        else:
+            path, snap_path = f, f[:-len('.json')] + '.npz'
         if not os.path.isfile(path):
             notes.append('%s: no summary.json, skipped' % f)
             continue
@@ -89,6 +96,8 @@ def load_set(patterns, regions):
             summ = json.load(fh)
         fig = {k: float(summ[k]) for k in SUMMARY_FIGURES
                if isinstance(summ.get(k), (int, float)) and not isinstance(summ.get(k), bool)}
+        if 'time' not in fig and 'steps' in fig and isinstance(summ.get('dt'), float):
+            fig['time'] = fig['steps'] * summ['dt']           # physical time [s]
         key = tuple(sorted(fig.items()))
         seed = seed_of(f, summ)
         same = [r for r in runs.get(seed, []) if r['_key'] == key]
@@ -97,9 +106,8 @@ def load_set(patterns, regions):
             continue
         if regions:
             from ellipack.snapshot import Snapshot
-            snap_path = os.path.join(f, 'snapshot.npz')
             if not os.path.isfile(snap_path):
-                raise ValueError('%s: --regions needs snapshot.npz' % f)
+                raise ValueError('%s: --regions needs %s' % (f, snap_path))
             fig.update(region_fractions(Snapshot.from_npz(snap_path)))
         fig['_key'], fig['_folder'] = key, f
         runs.setdefault(seed, []).append(fig)
@@ -130,8 +138,8 @@ def _se_units(d, se):
 
 
 def table(rows, names):
-    digits = {'phi': 4, 'column': 4, 'window': 4, 'full_width': 4, 'wall_band': 4, 'Z': 3, 'Z_all': 3,
-              'steps': 0, 'n_grains': 1}
+    digits = {'phi': 4, 'column': 4, 'window': 4, 'full_width': 4, 'wall_band': 4, 'Z': 3, 'Z_all': 3, 'S': 3,
+              'steps': 0, 'time': 4, 'n_grains': 1}
     out = ['| figure | %s | %s | %s − %s | paired by seed |' % (names[0], names[1], names[0], names[1]),
            '|---|---|---|---|---|']
     for r in rows:

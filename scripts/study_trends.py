@@ -12,6 +12,8 @@ recorded.
   10 d), targetHeight ``height`` (20 mm) in layers of max(height/2, 2.05 R);
 * ``study=gamma``: ``ratio`` 1 (spheres as 1:1:1 ellipsoids) or 1.5, final vibration
   Γ = ``Gamma`` at ``frequency`` (60 Hz), ``cycles`` (10, 2 of ramp); Γ = 0: none;
+* ``study=inertia``: as alpha, with every grain's rotational inertia × ``inertia``
+  (``deposit(inertiaScale=...)``): its effect on φ, Z, S and the steps to rest (issue 9);
 * ``study=vibwhy``: as gamma, varying what could keep vibration from densifying:
   ``cycles``, NewtonIntegrator's damping during the vibration only ``vib_damping``
   (negative: ``damping``, 0.3, the pour's) and the walls' friction coefficient ``wall_mu``
@@ -20,6 +22,7 @@ recorded.
   yade-batch --job-threads=1 -j 2 scripts/study_phi_alpha.table scripts/study_trends.py
   yade-batch --job-threads=1 -j 2 scripts/study_phi_gamma.table scripts/study_trends.py
   yade-batch --job-threads=1 -j 2 scripts/study_vibration_why.table scripts/study_trends.py
+  yade-batch --job-threads=1 -j 2 scripts/study_inertia.table scripts/study_trends.py
   /usr/bin/python3 scripts/aggregate_trends.py out/trends     # tables and plots
 Writes out/trends/<study>/<d.id>.json and .npz.
 """
@@ -34,7 +37,8 @@ import ellipack  # noqa: F401
 from yade import utils
 
 utils.readParamsFromTable(study='alpha', ratio=2.0, Gamma=0.0, frequency=60.0, cycles=10.0, seed=1, side=0.03,
-                          height=0.02, d=0.003, damping=0.3, vib_damping=-1.0, wall_mu=0.5, outdir='out/trends',
+                          height=0.02, d=0.003, damping=0.3, vib_damping=-1.0, wall_mu=0.5, inertia=1.0,
+                          outdir='out/trends',
                           noTableOk=True)
 from yade.params import table as t  # noqa: E402
 from ellipack import analysis, validation  # noqa: E402
@@ -53,7 +57,7 @@ def _cpu():
     return r.ru_utime + r.ru_stime
 
 
-jid = job_id(O, default='%s_r%g_G%g_s%d' % (t.study, t.ratio, t.Gamma, t.seed))
+jid = job_id(O, default='%s_r%g_G%g_k%g_s%d' % (t.study, t.ratio, t.Gamma, t.inertia, t.seed))
 mix = Mixture([Family('r%g' % t.ratio, 1.0, Fixed(t.d), Spheroid(t.ratio))])
 R = mix.boundingRadius()
 vib = None
@@ -63,7 +67,7 @@ if t.study in ('gamma', 'vibwhy') and t.Gamma > 0:
 t0 = time.time()
 res = deposit(mix, Box((0, 0, 0), (t.side, t.side, 5 * t.height)), t.height, max(t.height / 2, 2.05 * R),
               seed=int(t.seed), vibration=vib, O=O, damping=t.damping,
-              wallMaterial=grainMaterial(friction=t.wall_mu, label='walls'), progress=lambda s: print('[%s] %s' % (jid, s), flush=True))
+              wallMaterial=grainMaterial(friction=t.wall_mu, label='walls'), inertiaScale=t.inertia, progress=lambda s: print('[%s] %s' % (jid, s), flush=True))
 wall = time.time() - t0
 snap = res.snapshot(O)
 dmean = float(np.mean(analysis.equivalent_diameter(snap.semi_axes)))
@@ -87,7 +91,7 @@ except OSError:
     commit = 'unknown'
 row = {'study': t.study, 'id': jid, 'ratio': t.ratio, 'Gamma': t.Gamma, 'frequency': t.frequency,
        'cycles': t.cycles, 'damping': t.damping, 'vib_damping': t.vib_damping if t.vib_damping >= 0 else t.damping,
-       'wall_mu': t.wall_mu, 'seed': int(t.seed), 'side_m': t.side, 'height_m': t.height, 'd_m': t.d,
+       'wall_mu': t.wall_mu, 'inertia': t.inertia, 'seed': int(t.seed), 'side_m': t.side, 'height_m': t.height, 'd_m': t.d,
        'phi': pu['phi'], 'phi_se_subwindows': pu['se'], 'Z': co['Z'], 'rattler_fraction': co['rattler_fraction'],
        'S': oo['S'], 'n_grains': snap.n_grains, 'window_ok': wq['ok'], 'window_width_d': wq['width_d'],
        'window_grains': wq['grains'], 'window_reasons': wq['reasons'], 'steps': res.steps, 'dt': O.dt, 'at_rest': res.atRest,

@@ -79,3 +79,21 @@ def test_a_run_without_a_seed_is_named(tmp_path):
                        capture_output=True, text=True)
     assert p.returncode != 0
     assert 'nameless: no seed' in p.stderr
+
+
+def test_study_rows_with_their_snapshots(tmp_path):
+    """Study jobs' rows (NAME.json with NAME.npz beside it, scripts/study_trends.py): the seed
+    from the row, the physical time steps × dt, the regions from the snapshot."""
+    for name, seed, steps, dt, snap in (('job_k1_1', 1, 1000, 2e-6, lattice()), ('job_k1_2', 2, 1200, 2e-6, lattice()),
+                                        ('job_k2_1', 1, 800, 3e-6, lattice(True)), ('job_k2_2', 2, 900, 3e-6, lattice(True))):
+        (tmp_path / (name + '.json')).write_text(json.dumps({'seed': seed, 'phi': 0.6, 'steps': steps, 'dt': dt}))
+        snap.to_npz(str(tmp_path / (name + '.npz')))
+    out = tmp_path / 'cmp.json'
+    p = subprocess.run([sys.executable, SCRIPT, '--a', str(tmp_path / 'job_k2_*.json'), '--b', str(tmp_path / 'job_k1_*.json'),
+                        '--regions', '--json', str(out)], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    rows = {r['figure']: r for r in json.loads(out.read_text())['rows']}
+    # per seed: 800 - 1000 and 900 - 1200 steps; 2.4e-3 - 2e-3 and 2.7e-3 - 2.4e-3 s
+    assert rows['steps']['paired'][:1] + rows['steps']['paired'][2:] == [pytest.approx(-250), 2]
+    assert rows['time']['paired'][0] == pytest.approx((0.4e-3 + 0.3e-3) / 2)
+    assert rows['column']['paired'][0] == pytest.approx(-0.1 * SPHERE, abs=1e-9)
