@@ -247,7 +247,9 @@ def inertiaScaleOf(b):
         return (1., 1., 1.)
     if not all(math.isfinite(x) and x > 0 for x in k):
         raise ValueError('body #%d: inertia %r and mass %r give no positive finite inertia scale' % (b.id, inertia, m))
-    return k
+    # to 12 digits: the grains of one scale share one cached time step (rounding noise of the
+    # inertia would make each its own ~50 µs kernel call)
+    return tuple(float('%.12g' % x) for x in k)
 
 
 #: overlap, as a fraction of a grain's smallest semi-axis, up to which the time step of a
