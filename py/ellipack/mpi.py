@@ -69,9 +69,10 @@ def columns(positions, nWorkers, lo, hi):
     """Subdomain (1 … nWorkers) of each grain: vertical columns of equal grain counts.
 
     The workers are arranged in px × py columns (px·py = nWorkers, px/py closest to the
-    aspect ratio of the horizontal extent [lo, hi]); grains are split by quantiles of x
-    into px slabs, then each slab by quantiles of y. Grains fall mostly vertically, so the
-    columns keep their grains while a layer settles.
+    aspect ratio of the horizontal extent [lo, hi]; on a tie the fewest slabs along x, so
+    2 workers in a square box get px = 1, py = 2: two columns side by side along y);
+    grains are split by quantiles of x into px slabs, then each slab by quantiles of y.
+    Grains fall mostly vertically, so the columns keep their grains while a layer settles.
     """
     pos = np.asarray(positions, dtype=float).reshape(-1, 3)
     if not isinstance(nWorkers, (int, np.integer)) or nWorkers < 1:

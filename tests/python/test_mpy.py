@@ -234,6 +234,10 @@ def test_columns_and_stripes():
             for j in range(i + 1, n + 1):
                 pi, pj = pos[sub == i], pos[sub == j]
                 assert any(pi[:, a].max() <= pj[:, a].min() or pj[:, a].max() <= pi[:, a].min() for a in (0, 1))
+    # a tie (2 workers, square box) splits along y: the columns lie side by side in y
+    sq = rng.uniform(0, 1, (500, 3))
+    sub = mpi.columns(sq, 2, (0, 0), (1, 1))
+    assert sq[sub == 1, 1].max() <= sq[sub == 2, 1].min()
     st = mpi.stripes(pos, 2, (0, 0), (2, 1))
     assert set(st) == {1, 2}
     # every stripe subdomain spans the whole box
