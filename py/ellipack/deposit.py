@@ -430,7 +430,8 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
         rotation, so a larger inertia lengthens it (``criticalTimeStep`` reads each body's
         inertia): a 4:1 prolate's step is 1.29 × longer at 2.5. It changes the dynamics
         (grains turn slower under the same torques) but not the equilibrium of a packing at
-        rest; its measured effect on φ, Z and the steps to rest: doc/validation.md §3.
+        rest. Measured for poured 4:1 prolates at 2.5 (doc/validation.md §3): φ, Z and S
+        unchanged, and no fewer steps to rest (the grains settle 1.34 × slower).
         Spheres' time step does not depend on it (central contacts)
     :return: :class:`DepositResult`; the packed scene stays in ``O``
     """
