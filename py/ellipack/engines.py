@@ -127,10 +127,10 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -9.81), damping=0.2
         scene: :func:`addInteractionSorter`), which keeps
         the interactions in spatial order so that each OpenMP thread of the InteractionLoop
         works on a compact region. Measured (doc/scale.md §3): with two threads 5 % faster
-        at 16 000 grains (two threads then 1.60 × one), no gain at 4 000 and 1 000; with one
-        thread no gain at 16 000 and 2–26 % slower at 4 000 and 1 000 (the loop then reads
-        the interactions out of memory order). So it is off by default: a choice for
-        threaded runs of ~10⁴ grains and more. It changes no contact
+        at 16 000 grains (two threads then 1.60 × one), no gain at 9 000, 4 000 and 1 000;
+        with one thread no gain at 16 000 and 9 000, and 2–26 % slower at 4 000 and 1 000 (the
+        loop then reads the interactions out of memory order). So it is off by default: a
+        choice for threaded runs of more than ~10⁴ grains. It changes no contact
     :return: [ForceResetter, InsertionSortCollider, (InteractionSorter,) InteractionLoop,
         *extra, NewtonIntegrator], with an ``EllipsoidBoundGuard`` before the collider when
         ellipsoids are present and ``tightBounds``; the collider, sorter, loop and integrator
