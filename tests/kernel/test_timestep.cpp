@@ -80,7 +80,7 @@ TEST(TimeStep, ScaledRotationalInertiaMatchesBruteForce)
 	// ellipsoid's bitwise at scale 1
 	for (const Vec3d& s : { Vec3d(4, 1, 1), Vec3d(1, 4, 4), Vec3d(3, 2, 1), Vec3d(20, 1, 1) })
 		for (const Vec3d& k : { Vec3d(2.5, 2.5, 2.5), Vec3d(1, 3, 0.5) }) {
-			const double q = maxContactFrequencyFactor(s, k), qb = bruteMax(s, 1500, k);
+			const double q = maxContactFrequencyFactor(s, k), qb = bruteMax(s, 2500, k); // finer: the 20:1 peaks are sharp
 			EXPECT_GE(q, qb * (1 - 1e-12)) << s.transpose() << " / " << k.transpose();
 			EXPECT_LE(q, qb * (1 + 2e-5)) << s.transpose() << " / " << k.transpose();
 		}
