@@ -8,7 +8,32 @@
 #include <core/GlobalEngine.hpp>
 #include <core/Shape.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace yade {
+
+namespace ellipsoid_detail {
+	/*! The key test of the per-body cache: k[i] == q[i] for the quaternion coefficients
+	 * (x, y, z, w) and p[i] == a[i] for the semi-axes, compared with == (so a NaN never
+	 * matches: an empty cache never serves). */
+	template <class R> inline bool sameKey(const R* k, const R* q, const R* p, const R* a)
+	{
+		return k[3] == q[3] && k[0] == q[0] && k[1] == q[1] && k[2] == q[2] && p[0] == a[0] && p[1] == a[1] && p[2] == a[2];
+	}
+#if defined(__SSE2__)
+	/*! The same seven == as four packed compares (CMPEQPD: ordered, quiet, as ucomisd) and one
+	 * branch instead of seven (the functors test two caches per collider candidate): the
+	 * quaternion as (x, y), (z, w), the semi-axes as (0, 1), (1, 2), overlapping. */
+	inline bool sameKey(const double* k, const double* q, const double* p, const double* a)
+	{
+		const __m128d ori = _mm_and_pd(_mm_cmpeq_pd(_mm_loadu_pd(k), _mm_loadu_pd(q)), _mm_cmpeq_pd(_mm_loadu_pd(k + 2), _mm_loadu_pd(q + 2)));
+		const __m128d axes = _mm_and_pd(_mm_cmpeq_pd(_mm_loadu_pd(p), _mm_loadu_pd(a)), _mm_cmpeq_pd(_mm_loadu_pd(p + 1), _mm_loadu_pd(a + 1)));
+		return _mm_movemask_pd(_mm_and_pd(ori, axes)) == 3;
+	}
+#endif
+} // namespace ellipsoid_detail
 
 /*! Ellipsoid with semi-axes along the body's local (principal) axes.
  *
@@ -50,9 +75,7 @@ public:
 	//! does the cache hold the solver data of orientation ori (and of the current semi-axes)?
 	bool preparedHolds(const Quaternionr& ori) const
 	{
-		const Vector3r& p = prepared.s;
-		return preparedOri.w() == ori.w() && preparedOri.x() == ori.x() && preparedOri.y() == ori.y() && preparedOri.z() == ori.z()
-		        && p[0] == semiAxes[0] && p[1] == semiAxes[1] && p[2] == semiAxes[2];
+		return ellipsoid_detail::sameKey(preparedOri.coeffs().data(), ori.coeffs().data(), prepared.s.data(), semiAxes.data());
 	}
 	//! the solver data at orientation ori: the cache if it holds it, else computed into local
 	const Prepared& preparedAt(const Quaternionr& ori, Prepared& local) const
