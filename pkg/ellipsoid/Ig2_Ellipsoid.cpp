@@ -161,11 +161,33 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
         const bool&                    force,
         const shared_ptr<Interaction>& c)
 {
-	const Ellipsoid* E1        = static_cast<const Ellipsoid*>(cm1.get());
-	const Ellipsoid* E2        = static_cast<const Ellipsoid*>(cm2.get());
-	const Vector3r   c2        = state2.pos + shift2;
-	const Vector3r   d         = c2 - state1.pos;
-	const bool       candidate = !force && !c->isReal();
+	const Ellipsoid* E1 = static_cast<const Ellipsoid*>(cm1.get());
+	const Ellipsoid* E2 = static_cast<const Ellipsoid*>(cm2.get());
+	// The commonest call of an elongated pour: a collider candidate (!force, not real) that
+	// kept a separating normal, both bodies' caches current, and the normal still separates
+	// the pair (solve() below makes the same test on the same data, so which of the two
+	// makes it changes no result nor count).
+	bool keptTried = false;
+	if (!force && c->geom && !c->phys && !(E1->isSphere() && E2->isSphere()) && E1->preparedHolds(state1.ori) && E2->preparedHolds(state2.ori)) {
+		if (keptNormalSeparates(c, Vector3r(state2.pos + shift2 - state1.pos), E1->prepared, E2->prepared)) return false;
+		keptTried = true;
+	}
+	return solve(E1, E2, state1, state2, shift2, force, c, keptTried);
+}
+
+__attribute__((noinline)) bool Ig2_Ellipsoid_Ellipsoid_ScGeom::solve(
+        const Ellipsoid*               E1,
+        const Ellipsoid*               E2,
+        const State&                   state1,
+        const State&                   state2,
+        const Vector3r&                shift2,
+        bool                           force,
+        const shared_ptr<Interaction>& c,
+        bool                           keptTried)
+{
+	const Vector3r             c2        = state2.pos + shift2;
+	const Vector3r             d         = c2 - state1.pos;
+	const bool                 candidate = !force && !c->isReal();
 	Ellipsoid::Prepared        l1, l2;
 	const Ellipsoid::Prepared* q1 = nullptr;
 	const Ellipsoid::Prepared* q2 = nullptr;
@@ -178,7 +200,9 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 		if (c->geom && !(E1->isSphere() && E2->isSphere())) {
 			q1 = &E1->preparedAt(state1.ori, l1);
 			q2 = &E2->preparedAt(state2.ori, l2);
-			if (keptNormalSeparates(c, d, *q1, *q2)) return false;
+			// (keptTried: go() found the caches current, so q1, q2 are the caches and the test
+			// on them has failed already)
+			if (!keptTried && keptNormalSeparates(c, d, *q1, *q2)) return false;
 		}
 		if (!kernel::boundingSpheresOverlap(d, kernel::boundingRadius(E1->semiAxes), kernel::boundingRadius(E2->semiAxes))) return false;
 	}

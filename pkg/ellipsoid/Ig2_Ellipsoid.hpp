@@ -157,6 +157,12 @@ REGISTER_SERIALIZABLE(EllipsoidIGeomFunctor);
 	               const bool& force, const shared_ptr<Interaction>& c) override;
 
 class Ig2_Ellipsoid_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
+	// everything but go()'s short path (out of line, so that the short path needs no frame
+	// for the solver's locals); keptTried: the kept normal was tested on the cached data and
+	// does not separate the pair
+	bool solve(const Ellipsoid* E1, const Ellipsoid* E2, const State& state1, const State& state2, const Vector3r& shift2, bool force,
+	           const shared_ptr<Interaction>& c, bool keptTried);
+
 public:
 	ELLIPACK_IG2_GO_DECL
 	// clang-format off
