@@ -57,6 +57,7 @@ EllipsoidSolveCounters::EllipsoidSolveCounters()
 #else
         : slots(1)
 #endif
+        , last(slots.size() - 1)
 {
 }
 

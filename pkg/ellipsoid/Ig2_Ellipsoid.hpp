@@ -29,15 +29,18 @@ struct alignas(64) EllipsoidSolveCounts {
  * YADE's own OpenMPAccumulator. Read and reset outside parallel sections only. */
 class EllipsoidSolveCounters {
 	std::vector<EllipsoidSolveCounts> slots;
+	size_t                            last; // slots.size() - 1
 
 public:
 	EllipsoidSolveCounters();
-	//! the calling thread's slot (a thread beyond the slots made shares the last one)
+	//! the calling thread's slot (a thread beyond the slots made shares the last one, so with
+	//! one slot, made when OpenMP allowed one thread, every thread gets it: no look-up)
 	EllipsoidSolveCounts& local()
 	{
 #ifdef YADE_OPENMP
+		if (last == 0) return slots[0];
 		const size_t t = (size_t)omp_get_thread_num();
-		return slots[t < slots.size() ? t : slots.size() - 1];
+		return slots.data()[t < last ? t : last];
 #else
 		return slots[0];
 #endif
