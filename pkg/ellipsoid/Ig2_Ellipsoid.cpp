@@ -168,24 +168,25 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(
 	// kept a separating normal, both bodies' caches current, and the normal still separates
 	// the pair (solve() below makes the same test on the same data, so which of the two
 	// makes it changes no result nor count).
-	bool keptTried = false;
 	if (!force && c->geom && !c->phys && !(E1->isSphere() && E2->isSphere()) && E1->preparedHolds(state1.ori) && E2->preparedHolds(state2.ori)) {
 		if (keptNormalSeparates(c, Vector3r(state2.pos + shift2 - state1.pos), E1->prepared, E2->prepared)) return false;
-		keptTried = true;
+		return solve<true>(cm1, cm2, state1, state2, shift2, force, c);
 	}
-	return solve(E1, E2, state1, state2, shift2, force, c, keptTried);
+	return solve<false>(cm1, cm2, state1, state2, shift2, force, c);
 }
 
+template <bool keptTried>
 __attribute__((noinline)) bool Ig2_Ellipsoid_Ellipsoid_ScGeom::solve(
-        const Ellipsoid*               E1,
-        const Ellipsoid*               E2,
+        const shared_ptr<Shape>&       cm1,
+        const shared_ptr<Shape>&       cm2,
         const State&                   state1,
         const State&                   state2,
         const Vector3r&                shift2,
-        bool                           force,
-        const shared_ptr<Interaction>& c,
-        bool                           keptTried)
+        const bool&                    force,
+        const shared_ptr<Interaction>& c)
 {
+	const Ellipsoid*           E1        = static_cast<const Ellipsoid*>(cm1.get());
+	const Ellipsoid*           E2        = static_cast<const Ellipsoid*>(cm2.get());
 	const Vector3r             c2        = state2.pos + shift2;
 	const Vector3r             d         = c2 - state1.pos;
 	const bool                 candidate = !force && !c->isReal();

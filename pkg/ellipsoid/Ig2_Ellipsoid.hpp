@@ -161,10 +161,11 @@ REGISTER_SERIALIZABLE(EllipsoidIGeomFunctor);
 
 class Ig2_Ellipsoid_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
 	// everything but go()'s short path (out of line, so that the short path needs no frame
-	// for the solver's locals); keptTried: the kept normal was tested on the cached data and
-	// does not separate the pair
-	bool solve(const Ellipsoid* E1, const Ellipsoid* E2, const State& state1, const State& state2, const Vector3r& shift2, bool force,
-	           const shared_ptr<Interaction>& c, bool keptTried);
+	// for the solver's locals; go()'s arguments, so that go() ends in a jump to it);
+	// keptTried: the kept normal was tested on the cached data and does not separate the pair
+	template <bool keptTried>
+	__attribute__((noinline)) bool solve(const shared_ptr<Shape>& cm1, const shared_ptr<Shape>& cm2, const State& state1, const State& state2, const Vector3r& shift2,
+	           const bool& force, const shared_ptr<Interaction>& c);
 
 public:
 	ELLIPACK_IG2_GO_DECL
