@@ -271,7 +271,7 @@ namespace detail {
 		using std::sqrt;
 		const T gn = dot3(it.n, it.grad);
 		gt         = Vec3<T>(it.grad[0] - gn * it.n[0], it.grad[1] - gn * it.n[1], it.grad[2] - gn * it.n[2]);
-		return sqrt(dot3(gt, gt));
+		return sqrtNoErrno(dot3(gt, gt));
 	}
 	template <class T> inline T tangentialResidual(const Iterate<T>& it)
 	{
@@ -342,7 +342,7 @@ namespace detail {
 				haveA = true;
 			}
 			T a = h11 + cur.g, b = h12, c = h22 + cur.g;
-			const T       m = T(0.5) * (a + c), r = sqrt(T(0.25) * (a - c) * (a - c) + b * b);
+			const T       m = T(0.5) * (a + c), r = sqrtNoErrno(T(0.25) * (a - c) * (a - c) + b * b);
 			const T       lmin = m - r, lmax = m + r;
 			const T       floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
 			// Newton model's predicted increase of g, 1/2 b^T A^-1 b (A positive definite only)
@@ -386,7 +386,7 @@ namespace detail {
 			Vec2<T>       u((cs * r1 - b * r2) * idet, (as * r2 - b * r1) * idet);
 			T             un2 = u.squaredNorm();
 			if (!(un2 <= opt.trustRadius * opt.trustRadius)) { // also catches NaN
-				u *= opt.trustRadius / sqrt(un2);
+				u *= opt.trustRadius / sqrtNoErrno(un2);
 				un2 = opt.trustRadius * opt.trustRadius;
 			}
 			if (!u.allFinite()) u = Vec2<T>(r1, r2) * (opt.trustRadius / max(res, std::numeric_limits<T>::min()));
@@ -395,7 +395,7 @@ namespace detail {
 			for (int k = 0; k < opt.maxBacktracks; ++k, step *= T(0.5)) {
 				const T u0 = step * u[0], u1 = step * u[1];
 				const Vec3<T> nt(cur.n[0] + u0 * t1[0] + u1 * t2[0], cur.n[1] + u0 * t1[1] + u1 * t2[1], cur.n[2] + u0 * t1[2] + u1 * t2[2]);
-				const T       im = T(1) / sqrt(dot3(nt, nt));
+				const T       im = T(1) / sqrtNoErrno(dot3(nt, nt));
 				P.eval(Vec3<T>(nt[0] * im, nt[1] * im, nt[2] * im), trial);
 				if (trial.g >= cur.g - slack) {
 					accepted  = true;
@@ -577,7 +577,7 @@ ContactResult<T> detail::contactCore(const Vec3<T>& c1, const PreparedEllipsoid<
 	} else {
 		if (hasWarm) {
 			cold = false;
-			const T iw = T(1) / sqrt(warm2);
+			const T iw = T(1) / sqrtNoErrno(warm2);
 			P.eval(Vec3<T>((*warmNormal_W)[0] * iw, (*warmNormal_W)[1] * iw, (*warmNormal_W)[2] * iw), cur);
 			if (!coinc && warmNormal_W->dot(P.d) <= T(0)) { // implausible warm normal: try the centre line
 				detail::Iterate<T> alt;

@@ -88,6 +88,28 @@ template <class T> inline Vec3<T> mul3(const Mat3<T>& M, const Vec3<T>& v)
 	               M(2, 0) * v[0] + M(2, 1) * v[1] + M(2, 2) * v[2]);
 }
 
+/// √x as std::sqrt gives it (IEEE, correctly rounded; the default NaN for x < 0, a NaN
+/// propagated), without the errno branch GCC keeps around each std::sqrt unless built with
+/// -fno-math-errno (test, branch and a zero register: 3 instructions per root). The roots of
+/// the pre-filters, the support function and the Newton step use it.
+template <class T> inline T sqrtNoErrno(T x)
+{
+	using std::sqrt;
+	return sqrt(x);
+}
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__SSE2__)
+inline double sqrtNoErrno(double x)
+{
+	double r;
+#if defined(__AVX__)
+	__asm__("vsqrtsd %1, %1, %0" : "=x"(r) : "x"(x));
+#else
+	__asm__("sqrtsd %1, %0" : "=x"(r) : "x"(x));
+#endif
+	return r;
+}
+#endif
+
 /// Square root of the shape matrix, N_W = R S R^T (used for cold-start seeds).
 template <class T> inline Mat3<T> shapeMatrixSqrt(const Ellipsoid<T>& e)
 {
@@ -99,7 +121,7 @@ template <class T> inline Mat3<T> shapeMatrixSqrt(const Ellipsoid<T>& e)
 template <class T> inline T supportDistance(const Mat3<T>& M_W, const Vec3<T>& n_W)
 {
 	using std::sqrt;
-	return sqrt(dot3(n_W, mul3(M_W, n_W)));
+	return sqrtNoErrno(dot3(n_W, mul3(M_W, n_W)));
 }
 
 /// Support distances of two bodies along the same direction, h_i = sqrt(nᵀ M_i n), from the
@@ -110,8 +132,8 @@ template <class T> inline void supportDistances(const Mat3<T>& M1, const Mat3<T>
 	using std::sqrt;
 	const T xx = n[0] * n[0], yy = n[1] * n[1], zz = n[2] * n[2];
 	const T x2 = n[0] + n[0], xy = x2 * n[1], xz = x2 * n[2], yz = T(2) * n[1] * n[2];
-	h1 = sqrt(M1(0, 0) * xx + M1(1, 1) * yy + M1(2, 2) * zz + (M1(0, 1) * xy + M1(0, 2) * xz + M1(1, 2) * yz));
-	h2 = sqrt(M2(0, 0) * xx + M2(1, 1) * yy + M2(2, 2) * zz + (M2(0, 1) * xy + M2(0, 2) * xz + M2(1, 2) * yz));
+	h1 = sqrtNoErrno(M1(0, 0) * xx + M1(1, 1) * yy + M1(2, 2) * zz + (M1(0, 1) * xy + M1(0, 2) * xz + M1(1, 2) * yz));
+	h2 = sqrtNoErrno(M2(0, 0) * xx + M2(1, 1) * yy + M2(2, 2) * zz + (M2(0, 1) * xy + M2(0, 2) * xz + M2(1, 2) * yz));
 }
 
 /// Support function h and its gradient x = M n / h for a precomputed M.
@@ -119,7 +141,7 @@ template <class T> inline SupportData<T> evalSupport(const Mat3<T>& M_W, const V
 {
 	using std::sqrt;
 	const Vec3<T> Mn = mul3(M_W, n_W);
-	const T       h  = sqrt(dot3(n_W, Mn));
+	const T       h  = sqrtNoErrno(dot3(n_W, Mn));
 	const T       ih = T(1) / h;
 	return SupportData<T> { h, ih, Vec3<T>(Mn[0] * ih, Mn[1] * ih, Mn[2] * ih) };
 }
@@ -185,7 +207,7 @@ template <class T> inline Mat3<T> supportHessian(const Ellipsoid<T>& e, const Ve
 template <class T> inline Vec3<T> aabbHalfExtents(const Mat3<T>& M_W)
 {
 	using std::sqrt;
-	return Vec3<T>(sqrt(M_W(0, 0)), sqrt(M_W(1, 1)), sqrt(M_W(2, 2)));
+	return Vec3<T>(sqrtNoErrno(M_W(0, 0)), sqrtNoErrno(M_W(1, 1)), sqrtNoErrno(M_W(2, 2)));
 }
 
 /// Half-extents of the world axis-aligned bounding box of an ellipsoid.
