@@ -58,9 +58,13 @@ public:
 	 * of state from Python or by another engine, after loading (it is not saved: empty), and
 	 * for a shape shared by several bodies (it then serves one of them); and it has no
 	 * concurrent writer. */
-	Quaternionr preparedOri;  // the key (NaN: empty)
-	Prepared    prepared;
-	Vector3r    preparedHalf; // half-extents of the exact world box at preparedOri, aabbHalfExtents(prepared.M_W)
+	//! The cache's layout (the members below): a collider candidate with a kept separating
+	//! normal reads, of each body, the key (preparedOri, then semiAxes against prepared.s) and
+	//! six entries of prepared.M_W; they lie together, in 152 bytes from preparedOri to
+	//! M_W(2,2) (3 cache lines where the object's start allows, 4 at most; they were spread
+	//! over 288 bytes, 4 to 6 lines, with R_WB and preparedHalf between). prepared and
+	//! preparedHalf are declared after semiAxes (the attribute macro below) for that reason.
+	Quaternionr preparedOri; // the key (NaN: empty)
 	//! write the cache for orientation ori (serial callers only)
 	void prepareFor(const Quaternionr& ori)
 	{
@@ -101,6 +105,8 @@ public:
 		/*py*/ .add_property("semiAxes",&Ellipsoid::getSemiAxes,&Ellipsoid::setSemiAxes,"Semi-axes (a,b,c) along the local x,y,z axes [m]; all must be finite and > 0 (ValueError otherwise). Returned by value: assign a whole vector to change it.")
 	);
 	// clang-format on
+	Prepared prepared;     // right after semiAxes: see preparedOri
+	Vector3r preparedHalf; // half-extents of the exact world box at preparedOri, aabbHalfExtents(prepared.M_W)
 	REGISTER_CLASS_INDEX(Ellipsoid, Shape);
 };
 REGISTER_SERIALIZABLE(Ellipsoid);

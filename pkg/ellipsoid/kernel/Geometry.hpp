@@ -223,8 +223,9 @@ template <class T> inline bool isSphere(const Vec3<T>& s) { return s[0] == s[1] 
 /// Per-body quantities of the contact solver that depend on the orientation and the
 /// semi-axes only, not on the centre. Prepare each body once per time step and reuse it
 /// for all its contacts (contactEllipsoidEllipsoid(c1, q1, c2, q2, ...), Contact.hpp).
+/// (Member order: what a pre-filter reads first, s and M_W, then the solver's scalars, R_WB
+/// last; see yade::Ellipsoid::preparedOri.)
 template <class T> struct PreparedEllipsoid {
-	Mat3<T> R_WB;   ///< rotation body -> world
 	Vec3<T> s;      ///< semi-axes [m]
 	Mat3<T> M_W;    ///< shape matrix R S² Rᵀ (s² I exactly for a sphere) [m²]
 	T       trace;  ///< tr M = Σ s_i² [m²]
@@ -233,6 +234,7 @@ template <class T> struct PreparedEllipsoid {
 	T       rhoMin; ///< smallest curvature radius s_min²/s_max [m]
 	bool    sphere; ///< all semi-axes equal
 	bool    valid;  ///< finite numbers, semi-axes > 0
+	Mat3<T> R_WB;   ///< rotation body -> world
 };
 
 /// Re-orient prepared data in place: the same as q = prepare(R_WB, q.s), without recomputing
