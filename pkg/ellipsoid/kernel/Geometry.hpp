@@ -18,6 +18,9 @@
 // not be unit for h and x (homogeneity), but must be non-zero.
 #pragma once
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -97,16 +100,11 @@ template <class T> inline T sqrtNoErrno(T x)
 	using std::sqrt;
 	return sqrt(x);
 }
-#if defined(__GNUC__) && defined(__x86_64__) && defined(__SSE2__)
+#if defined(__SSE2__)
 inline double sqrtNoErrno(double x)
 {
-	double r;
-#if defined(__AVX__)
-	__asm__("vsqrtsd %1, %1, %0" : "=x"(r) : "x"(x));
-#else
-	__asm__("sqrtsd %1, %0" : "=x"(r) : "x"(x));
-#endif
-	return r;
+	const __m128d v = _mm_set_sd(x);
+	return _mm_cvtsd_f64(_mm_sqrt_sd(v, v)); // SQRTSD: the same correctly rounded root, no errno
 }
 #endif
 
