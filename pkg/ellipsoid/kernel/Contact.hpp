@@ -311,7 +311,7 @@ namespace detail {
 		const T     slack  = roundingSlack(P.scale);
 		int         escapes = 0;
 		Iterate<T>  trial;
-		Vec3<T>     t1, t2;
+		Vec3<T>     t1 = Vec3<T>::Zero(), t2 = Vec3<T>::Zero(); // set before use (haveA); zeroed for -Wmaybe-uninitialized
 		T           h11 = 0, h12 = 0, h22 = 0, lastStep2 = T(1); // squared length of the last step
 		bool        haveA = false;
 		for (;;) {
