@@ -184,7 +184,7 @@ def _packTop(O, ids, floor):
 
 
 def _validate(mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety,
-              accuracy, damping, checkpointDir, resume):
+              accuracy, damping, checkpointDir, resume, inertiaScale=1.0):
     if not isinstance(mixture, Mixture):
         raise TypeError('mixture must be a Mixture, got %r' % (mixture,))
     if not isinstance(container, (Box, Cylinder)):
@@ -214,7 +214,8 @@ def _validate(mixture, container, targetHeight, layerThickness, seed, vibration,
         raise ValueError('damping must be in [0, 1), got %r' % (damping,))
     if resume and not checkpointDir:
         raise ValueError('resume=True needs checkpointDir')
-    return targetHeight, layerThickness, Rmax, stability, dtSafety
+    inertiaScale = positive('inertiaScale', inertiaScale)
+    return targetHeight, layerThickness, Rmax, stability, dtSafety, inertiaScale
 
 
 class _Deposition:
@@ -441,12 +442,11 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
         raise ValueError("spheres must be False, True, 'yade' or 'matched', got %r" % (spheres,))
     if timeStep is not None and not (isinstance(timeStep, (int, float)) and math.isfinite(timeStep) and timeStep > 0):
         raise ValueError('timeStep must be a finite number > 0 [s], got %r' % (timeStep,))
-    inertiaScale = positive('inertiaScale', inertiaScale)
     if onEngines is not None and not callable(onEngines):
         raise TypeError('onEngines must be callable (O, engines), got %r' % (onEngines,))
-    targetHeight, layerThickness, Rmax, stability, dtSafety = _validate(
+    targetHeight, layerThickness, Rmax, stability, dtSafety, inertiaScale = _validate(
         mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety, accuracy, damping,
-        checkpointDir, resume)
+        checkpointDir, resume, inertiaScale)
     from .record import Recorder
     if record is not None and not isinstance(record, Recorder):
         raise TypeError('record must be an ellipack.record.Recorder or None, got %r' % (record,))
@@ -454,7 +454,7 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
                       checkpointDir, progress or (lambda s: None), record)
     run.sphereMode = 'matched' if spheres == 'matched' else 'yade'
     run.engineOptions, run.onEngines, run.timeStep = dict(engineOptions or {}), onEngines, timeStep
-    run.inertiaScale = float(inertiaScale)
+    run.inertiaScale = inertiaScale
     resumed = bool(resume and run.resume())
     if not resumed:
         run.start(seed, wallMaterial)

@@ -39,8 +39,6 @@ import time
 
 import numpy as np
 
-from ._checks import positive
-
 __all__ = ['deposit', 'run', 'Session', 'grain_extent', 'columns', 'stripes', 'mpi_engines', 'stability_sums',
            'rank', 'size', 'MpiDepositResult']
 
@@ -292,15 +290,14 @@ def deposit(mixture, container, targetHeight, layerThickness, seed=0, vibration=
     if dtSafety is None:
         dtSafety = serial.DEFAULT_DT_SAFETY
     # the same arguments on every rank: every rank raises the same error
-    targetHeight, layerThickness, Rmax, stability, dtSafety = serial._validate(
+    targetHeight, layerThickness, Rmax, stability, dtSafety, inertiaScale = serial._validate(
         mixture, container, targetHeight, layerThickness, seed, vibration, stability, dtSafety, accuracy, damping,
-        None, False)
-    inertiaScale = positive('inertiaScale', inertiaScale)
+        None, False, inertiaScale)
     say = (progress or (lambda s: None)) if sess.master else (lambda s: None)
     run = _mpi_deposition_class()(sess, mixture, container, vibration, stability, bool(spheres), dtSafety,
                                   accuracy, damping, None, say)
     run.sphereMode = 'matched' if spheres == 'matched' else 'yade'
-    run.inertiaScale = float(inertiaScale)
+    run.inertiaScale = inertiaScale
     run.start(seed, wallMaterial)
     nLayers = int(math.ceil(targetHeight / layerThickness))
     volume = serial._PHI_LAYER * container.area() * targetHeight / nLayers
