@@ -267,6 +267,11 @@ def configure(O, variant):
     """Turn a loaded state of a variant's shape into the variant: the preset of the
     ellipsoid functors, or the aspherical flags of the sphere rows."""
     shape, preset = split_variant(variant)
+    from ellipack.scene import engines as _engines
+    if hasattr(_engines, 'parkingCallbacks'):   # a state saved by a build without parking gets it
+        for e in O.engines:
+            if e.__class__.__name__ == 'InteractionLoop':
+                _engines.parkingCallbacks(e)
     if verlet_factor(variant):   # a new sweep from the next step on (the collider runs then)
         coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
         coll.verletDist, coll.doSort = verlet_factor(variant) * D_EQ / 2, True

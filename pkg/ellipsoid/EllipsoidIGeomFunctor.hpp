@@ -111,15 +111,18 @@ protected:
 		countSeparated();
 		return true;
 	}
-	bool keptNormalSeparates(const shared_ptr<Interaction>& c, const Vector3r& d, const Ellipsoid::Prepared& q1, const Ellipsoid::Prepared& q2) const
+	// the same test for two ellipsoids, returning g(n) of the kept normal: > 0 proves the pair
+	// apart by that margin (counted as a solve ending Separated); otherwise not (0 when none is kept)
+	Real keptNormalMargin(const shared_ptr<Interaction>& c, const Vector3r& d, const Ellipsoid::Prepared& q1, const Ellipsoid::Prepared& q2) const
 	{
-		if (!c->geom) return false;
+		if (!c->geom) return 0;
 		const Vector3r& n = static_cast<const ScGeom*>(c->geom.get())->normal;
 		Real            h1, h2;
 		ellipack::kernel::supportDistances(q1.M_W, q2.M_W, n, h1, h2);
-		if (!(ellipack::kernel::distanceLowerBound(n, d, h1, h2) > 0)) return false;
+		const Real g = ellipack::kernel::distanceLowerBound(n, d, h1, h2);
+		if (!(g > 0)) return 0;
 		countSeparated();
-		return true;
+		return g;
 	}
 	// an empty geom of the kind this functor produces (ScGeom6D with scGeom6D)
 	shared_ptr<IGeom> newGeom() const { return scGeom6D ? shared_ptr<IGeom>(new ScGeom6D()) : shared_ptr<IGeom>(new ScGeom()); }

@@ -405,6 +405,7 @@ def test_candidate_apart_keeps_separating_normal_and_becomes_contact(O, tmp_path
     O.dt = 1e-6
     O.step()
     g = [f for f in engine(O, InteractionLoop).geomDispatcher.functors if isinstance(f, Ig2_Ellipsoid_Ellipsoid_ScGeom)][0]
+    g.parking = False  # the kept normal's own test at every step (parked, the pair would be skipped: test_parking.py)
     i = O.interactions[0, 1]
     ref = ellipack.contact((0, 0, 0), qa, s, (0, 0.09, 0), qb, s, accuracy='exact')
     assert ref['distance'] > 0

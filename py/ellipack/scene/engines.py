@@ -199,6 +199,7 @@ def engines(O=None, shapes=None, law='frict', gravity=(0, 0, -defaults.GRAVITY),
     newton = _w.NewtonIntegrator(gravity=gravity, damping=damping, exactAsphericalRot=True)
     collider = _w.InsertionSortCollider(bounds, verletDist=verletDist)
     loop = _w.InteractionLoop(geoms, [getattr(_w, ip2)()], [lawFunctor])
+    parkingCallbacks(loop)
     if label:
         collider.label, loop.label, newton.label = 'collider', 'interactionLoop', 'newton'
     guard = []
@@ -369,3 +370,15 @@ def checkTimeStep(O=None, safety=1.0):
         raise ValueError('O.dt = %g s exceeds %g × the critical time step %g s of this scene'
                          % (dt, safety, crit))
     return crit
+
+
+def parkingCallbacks(loop):
+    """Give the InteractionLoop ``loop`` the per-step wake of the collider candidates its
+    ellipsoid–ellipsoid functors park (an :yref:`EllipsoidParkingCb` per functor, unless the
+    loop has some already; ``engines()`` does it): without it they park nothing. For loops
+    made by hand, or saved by an ellipack without parking. Returns the loop."""
+    if not any(isinstance(cb, _w.EllipsoidParkingCb) for cb in loop.callbacks):
+        new = [_w.EllipsoidParkingCb(functor=g) for g in loop.geomDispatcher.functors if isinstance(g, _w.Ig2_Ellipsoid_Ellipsoid_ScGeom)]
+        if new:
+            loop.callbacks = list(loop.callbacks) + new
+    return loop
