@@ -123,15 +123,14 @@ namespace {
 	}
 }
 
-bool ParkedCandidates::park(const shared_ptr<Interaction>& c, Real g, Real dn, Real R1, Real R2, long sceneIter)
+bool ParkedCandidates::park(const shared_ptr<Interaction>& c, Real g, const Vector3r& d, Real R1, Real R2)
 {
-	if (iter != sceneIter) return false; // no preStep in this step: nobody would wake it
 	const Body::id_t i = c->getId1(), j = c->getId2();
 	if (i < 0 || j < 0 || (size_t)std::max(i, j) >= path.size()) return false;
 	const Real li = lastStep[i], lj = lastStep[j];
 	if (!(li >= 0 && lj >= 0)) return false; // a body not tracked (or NaN)
 	const Real si = path[i], sj = path[j];
-	const Real slack  = 1e-12 * (dn + R1 + R2) + 64 * std::numeric_limits<Real>::epsilon() * (si + sj);
+	const Real slack  = 1e-12 * (d.norm() + R1 + R2) + 64 * std::numeric_limits<Real>::epsilon() * (si + sj);
 	const Real budget = g - slack;
 	if (!(budget > 2 * (li + lj))) return false; // the last step's motion would use it up at once
 	if (c->cellDist != Vector3i::Zero()) return false;
@@ -179,31 +178,35 @@ void ParkedCandidates::preStep(Scene* s, bool enabled)
 	const int ellipsoidIndex = Ellipsoid::getClassIndexStatic();
 	bool      structural     = false; // a tracked body's geometry changed: every bound is void
 	for (size_t k = 0; k < n; ++k) {
-		const shared_ptr<Body>& b       = bodies[k];
-		const bool              tracked = lastStep[k] >= 0;
-		const Ellipsoid*        e       = (b && b->shape && b->shape->getClassIndex() == ellipsoidIndex) ? static_cast<const Ellipsoid*>(b->shape.get()) : nullptr;
+		const Body* b  = bodies[k].get();
+		const Shape* sh = b ? b->shape.get() : nullptr;
+		Pose&        p  = poses[k];
+		// the common case: a tracked body with the same shape object (held by p.shape, so its
+		// address cannot be reused) and the same semi-axes
+		if (continuous && sh && sh == p.shape.get() && lastStep[k] >= 0 && static_cast<const Ellipsoid*>(sh)->semiAxes == p.semiAxes) {
+			const State& st    = *b->state;
+			const Real   delta = (st.pos - p.pos).norm() + (p.twoR > 0 ? p.twoR * (st.ori.coeffs() - p.ori.coeffs()).norm() : Real(0));
+			path[k]            = addMotion(path[k], delta);
+			lastStep[k]        = delta; // NaN: not tracked (its pairs wake below, never park again)
+			p.pos              = st.pos;
+			p.ori              = st.ori;
+			continue;
+		}
+		// (re)start, or not an ellipsoid: no entry of this body may survive
+		structural     = structural || (continuous && lastStep[k] >= 0);
+		const Ellipsoid* e = (sh && sh->getClassIndex() == ellipsoidIndex) ? static_cast<const Ellipsoid*>(sh) : nullptr;
 		if (!e || !(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite())) {
-			structural = structural || tracked;
+			p.shape.reset();
 			lastStep[k] = -1;
 			continue;
 		}
-		const State& st = *b->state;
-		Pose&        p  = poses[k];
-		if (!tracked || !continuous || p.semiAxes != e->semiAxes) {
-			// (re)start: no entry of this body survives (wakeAll above, or below)
-			structural  = structural || (tracked && continuous);
-			p.pos       = st.pos;
-			p.ori       = st.ori;
-			p.semiAxes  = e->semiAxes;
-			p.twoR      = e->isSphere() ? Real(0) : 2 * e->semiAxes.maxCoeff();
-			lastStep[k] = 0;
-			continue;
-		}
-		const Real delta = (st.pos - p.pos).norm() + (p.twoR > 0 ? p.twoR * (st.ori.coeffs() - p.ori.coeffs()).norm() : Real(0));
-		path[k]          = addMotion(path[k], delta);
-		lastStep[k]      = delta; // NaN: not tracked (its pairs wake below, never park again)
-		p.pos            = st.pos;
-		p.ori            = st.ori;
+		p.shape    = b->shape;
+		p.pos      = b->state->pos;
+		p.ori      = b->state->ori;
+		p.semiAxes = e->semiAxes;
+		p.twoR     = e->isSphere() ? Real(0) : 2 * e->semiAxes.maxCoeff();
+		if (!std::isfinite(path[k])) path[k] = 0; // (a NaN path woke its pairs in the step it appeared)
+		lastStep[k] = 0;
 	}
 	if (structural) wakeAll(s);
 	// 2. the parkings of the last step, then the wakes

@@ -24,7 +24,7 @@ class Ig2_Ellipsoid_Ellipsoid_ScGeom : public EllipsoidIGeomFunctor {
 	// the candidate c was just proven apart by margin g (> 0) at centre offset d
 	void parkApart(const shared_ptr<Interaction>& c, Real g, const Vector3r& d, Real R1, Real R2)
 	{
-		if (parking) parkedPairs.park(c, g, d.norm(), R1, R2, scene->iter);
+		if (parking && parkedPairs.active(scene->iter)) parkedPairs.park(c, g, d, R1, R2);
 	}
 
 public:

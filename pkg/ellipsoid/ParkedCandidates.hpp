@@ -61,11 +61,13 @@ public:
 		Body::id_t              id1, id2;
 	};
 
+	//! may go() park in the step sceneIter (the step of the last preStep())?
+	bool active(long sceneIter) const { return iter == sceneIter; }
 	/*! Park the candidate c (not real, not forced) just proven apart by margin g > 0 [m] at
-	 * centre distance dn; R1, R2 its bodies' largest semi-axes. Only from go() in the step of
-	 * the last preStep(); returns whether it parked (false: not worth it — the bodies' last
-	 * step would use up the margin at once — or not possible). */
-	bool park(const shared_ptr<Interaction>& c, Real g, Real dn, Real R1, Real R2, long sceneIter);
+	 * centre offset d; R1, R2 its bodies' largest semi-axes. Only from go(), when active();
+	 * returns whether it parked (false: not worth it — the bodies' last step would use up the
+	 * margin at once — or not possible). */
+	bool park(const shared_ptr<Interaction>& c, Real g, const Vector3r& d, Real R1, Real R2);
 
 	//! once per step, serially, before the InteractionLoop's loop: update the paths, merge the
 	//! new parkings, wake the pairs that may touch; with enabled false, wake every parked pair
@@ -79,10 +81,11 @@ public:
 
 private:
 	struct Pose {
-		Vector3r    pos;
-		Quaternionr ori;
-		Vector3r    semiAxes;
-		Real        twoR; // 2 × largest semi-axis; 0 for a sphere (rotation does not move its surface)
+		Vector3r          pos;
+		Quaternionr       ori;
+		Real              twoR; // 2 × largest semi-axis; 0 for a sphere (rotation does not move its surface)
+		Vector3r          semiAxes;
+		shared_ptr<Shape> shape; // the body's Ellipsoid when tracked (held: its address is not reused)
 	};
 	void wakeAll(Scene* scene);
 
