@@ -18,6 +18,10 @@ Variants (``--variants``, default all):
 * ``e1:1:1``, ``p2:1``, ``o1:2``, ``p4:1`` with a preset suffix (``-fast``,
   ``-balanced``, ``-exact``): ellipack ellipsoids (sphere-shaped, prolate 2:1,
   oblate 1:2, prolate 4:1) with ``ellipack.engines(accuracy=...)``;
+* ``clumps3``: what a YADE user takes instead of a 2:1 prolate: YADE clumps of 3 spheres on the
+  axis (``clump3``: a middle sphere of the equatorial radius and two end spheres of the
+  spheroid's cross-section radius where they reach its tips, scaled so that the union has the
+  spheroid's volume; mass and inertia of that union), YADE's sphere engines with their defaults;
 * any of them with a suffix ``@F`` (e.g. ``p2:1-balanced@0.1``): the collider's
   ``verletDist`` set to F x the equivalent radius (the sweep trade, doc/performance.md).
 
@@ -59,7 +63,9 @@ BOX_WIDTH = 10 * D_EQ     # box cross-section [m]
 PHI_COLUMN = 0.2          # packing fraction of the initial column
 SHAPES = {'spheres': None, 'spheres-asph': None, 'e1:1:1': 1.0, 'p2:1': 2.0, 'o1:2': 0.5, 'p4:1': 4.0}
 PRESETS = ('fast', 'balanced', 'exact')
-ALL_VARIANTS = ['spheres', 'spheres-asph'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+ALL_VARIANTS = ['spheres', 'spheres-asph', 'clumps3'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+#: 'clumps3' (YADE clumps of 3 spheres along the axis standing in for the 2:1 prolate): its aspect ratio
+CLUMP_RATIO = 2.0
 #: deposit's final-rest criterion (ellipack.deposit.Stability defaults)
 REST = dict(unbalancedForce=0.05, kineticEnergy=1e-4, maxVelocity=5e-3)
 
@@ -77,7 +83,7 @@ def split_variant(v):
         if not (f > 0 and math.isfinite(f)):
             raise ValueError('variant %r: the verletDist factor after @ must be > 0' % v)
         v = v.split('@', 1)[0]
-    if v in ('spheres', 'spheres-asph'):
+    if v in ('spheres', 'spheres-asph', 'clumps3'):
         return v, None
     shape, _, preset = v.rpartition('-')
     if shape not in SHAPES or preset not in PRESETS:
@@ -89,6 +95,49 @@ def semi_axes(ratio):
     """Spheroid of equivalent diameter D_EQ (ellipack.geometry.spheroid_semi_axes)."""
     from ellipack.geometry import spheroid_semi_axes
     return spheroid_semi_axes(D_EQ, ratio)
+
+
+def clump3():
+    """The 3-sphere clump of the 2:1 prolate of equivalent diameter D_EQ (body frame, axis x):
+    ellipack.multisphere.spheroid_clump with one sphere per side (a middle sphere of the
+    equatorial radius, two end spheres of the cross-section radius where they reach the tips:
+    exactly the spheroid's length and width), then scaled uniformly so that the union of the
+    three spheres has the spheroid's volume (ellipack.multisphere.fit_clump). Returns
+    (centres (3, 3), radii (3,)) [m]."""
+    from ellipack.multisphere import fit_clump
+    c = fit_clump(semi_axes(CLUMP_RATIO), spacing=2.0)   # spacing >= X / r_end (1.5 at 2:1): one sphere per side
+    if len(c.radii) != 3 or abs(c.volume_ratio - 1) > 1e-9:
+        raise RuntimeError('clump3: expected 3 spheres of the spheroid\'s volume, got %d (volume ratio %r)' % (len(c.radii), c.volume_ratio))
+    return c.centers, c.radii
+
+
+def axial_union_props(xs, radii):
+    """Volume, and inertia per unit density about the centroid (axial, transverse), of a union
+    of spheres centred on the x axis, symmetric about x = 0 [m^3, m^5]: Gauss-Legendre between
+    the breakpoints of the largest cross-section radius a(x) (V = int pi a^2, I_axial =
+    int pi a^4 / 2, I_transverse = int pi a^2 (a^2 / 4 + x^2)); exact to round-off."""
+    import numpy as np
+    xs, r = np.asarray(xs, float), np.asarray(radii, float)
+    if abs(np.sum(xs * r ** 3)) > 1e-12 * np.sum(np.abs(xs) * r ** 3 + r ** 4):
+        raise ValueError('axial_union_props: the spheres must be symmetric about x = 0')
+    bps = set(np.concatenate([xs - r, xs + r]).tolist())
+    for i in range(len(r)):
+        for j in range(i + 1, len(r)):
+            d = xs[j] - xs[i]
+            if d != 0:
+                bps.add(xs[i] + (d * d + r[i] ** 2 - r[j] ** 2) / (2 * d))
+    x0, x1 = (xs - r).min(), (xs + r).max()
+    bps = np.array(sorted(b for b in bps if x0 <= b <= x1))
+    g, w = np.polynomial.legendre.leggauss(64)
+    vol = ia = it = 0.
+    for lo, hi in zip(bps[:-1], bps[1:]):
+        x = 0.5 * (hi - lo) * g + 0.5 * (lo + hi)
+        a2 = np.max(r[None, :] ** 2 - (x[:, None] - xs[None, :]) ** 2, axis=1).clip(0)
+        h = 0.5 * (hi - lo)
+        vol += h * np.sum(w * math.pi * a2)
+        ia += h * np.sum(w * math.pi * a2 * a2 / 2)
+        it += h * np.sum(w * math.pi * a2 * (a2 / 4 + x * x))
+    return float(vol), float(ia), float(it)
 
 
 def material():
@@ -125,7 +174,110 @@ def place(n, ratio, seed):
     return cs, qs
 
 
-def build(variant, n, seed, dt):
+#: the clouds of the pour: the variants of a group start from the very same poses, placed without overlap
+#: for every geometry of the group ('sphere': diameter D_EQ, 'clumps3', a spheroid's ratio; the sphere
+#: rows and the 1:1:1 ellipsoids are one geometry). One cloud for all shapes cannot be made at the
+#: column's solid fraction 0.2: a pose must then clear the union of a 4:1 needle and a 1:2 disc
+#: (place_cloud of every shape stalls at 173 of 200 grains after 400 000 tries); every group is placed
+#: with the same seed, column and procedure instead.
+CLOUD_GROUPS = {'s1': [1.0], 'p2': [2.0, 'clumps3'], 'o1_2': [0.5], 'p4': [4.0]}
+
+
+def cloud_group(variant):
+    """The cloud (CLOUD_GROUPS) a variant's pour starts from."""
+    shape, _ = split_variant(variant)
+    if shape.startswith('spheres') or shape == 'e1:1:1':
+        return 's1'
+    return {'clumps3': 'p2', 'p2:1': 'p2', 'o1:2': 'o1_2', 'p4:1': 'p4'}[shape]
+
+
+def place_cloud(n, kinds, seed):
+    """One cloud for several shapes: centres and orientation quaternions (w, x, y, z) of n
+    grains in the column above the box (as :func:`place`) such that no two overlap for ANY of
+    the shapes ``kinds`` (CLOUD_GROUPS values) placed at these poses: spheres of diameter D_EQ,
+    spheroids of ratio r (exact overlap test, ellipack.overlap), the 3-sphere clump (sphere by
+    sphere). Every variant of a pour then starts from the very same poses. Returns (centres
+    (n, 3), quaternions (n, 4)) as lists."""
+    import numpy as np
+    import ellipack
+    from yade.minieigenHP import Quaternion, Vector3
+    rng = np.random.default_rng(seed)
+    kinds = list(dict.fromkeys(kinds))
+    cc, cr = clump3() if 'clumps3' in kinds else (None, None)
+    reach = []
+    for k in kinds:
+        reach.append(D_EQ / 2 if k == 'sphere' else float(np.max(np.linalg.norm(cc, axis=1) + cr)) if k == 'clumps3' else max(semi_axes(k)))
+    rb = max(reach)
+    vol = 4. / 3 * math.pi * (D_EQ / 2) ** 3
+    height = n * vol / (BOX_WIDTH ** 2 * PHI_COLUMN)
+    cs, qs, Rs = np.zeros((0, 3)), [], []
+    tries = 0
+
+    def apart(k, c, q, R, j):
+        if k == 'sphere':
+            return np.linalg.norm(c - cs[j]) >= D_EQ
+        if k == 'clumps3':
+            a, b = c + cc @ R.T, cs[j] + cc @ Rs[j].T
+            return bool(np.all(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2) >= cr[:, None] + cr[None, :]))
+        sa = semi_axes(k)
+        return not ellipack.overlap(Vector3(*c), Quaternion(*q), Vector3(*sa), Vector3(*cs[j]), Quaternion(*qs[j]), Vector3(*sa))
+
+    while len(qs) < n:
+        tries += 1
+        if tries > 2000 * n:
+            raise RuntimeError('place_cloud: %d of %d grains placed after %d tries (column %.3g m high for %s): too few grains '
+                               'for a column the longest grain fits in' % (len(qs), n, tries, height, kinds))
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        R = np.array(Quaternion(*q).toRotationMatrix())
+        half = np.zeros(3)                                               # tight box of the grain, every shape
+        for k in kinds:
+            if k == 'sphere':
+                h = np.full(3, D_EQ / 2)
+            elif k == 'clumps3':
+                h = np.max(np.abs(cc @ R.T) + cr[:, None], axis=0)
+            else:
+                h = np.sqrt(((R * np.array(semi_axes(k))) ** 2).sum(axis=1))
+            half = np.maximum(half, h)
+        lo = half + 1e-5
+        hi = np.array([BOX_WIDTH, BOX_WIDTH, height]) - half - 1e-5
+        c = lo + rng.random(3) * (hi - lo)   # drawn before the test: one shape's cloud is place()'s, draw for draw
+        if np.any(hi < lo):                  # this orientation does not fit into the column
+            continue
+        near = np.nonzero(np.linalg.norm(cs - c, axis=1) < 2 * rb)[0] if len(cs) else []
+        if not all(apart(k, c, q, R, j) for j in near for k in kinds):
+            continue
+        cs = np.vstack([cs, c])
+        qs.append(q)
+        Rs.append(R)
+    return cs.tolist(), [list(map(float, q)) for q in qs]
+
+
+def add_clumps(O, cs, qs, mat):
+    """The 3-sphere clumps (clump3) at the poses (cs, qs), appended with YADE's
+    BodyContainer.appendClumped; each clump's mass and inertia are then set to those of the
+    union of its spheres (axial_union_props: the spheroid's mass, its volume being the
+    spheroid's) in YADE's principal frame of the clump. Returns the ids of the clumps."""
+    import numpy as np
+    from yade import utils
+    from yade.minieigenHP import Quaternion, Vector3
+    cc, cr = clump3()
+    vol, ia, it = axial_union_props(cc[:, 0], cr)
+    rho = mat.density
+    ids = []
+    for c, q in zip(cs, qs):
+        R = np.array(Quaternion(*q).toRotationMatrix())
+        members = [utils.sphere(tuple(np.asarray(c) + R @ m), r, material=mat) for m, r in zip(cc, cr)]
+        cid, _ = O.bodies.appendClumped(members)
+        st = O.bodies[cid].state
+        axial = int(np.argmin([st.inertia[k] for k in range(3)]))   # prolate: the smallest principal moment is the axis
+        st.mass = rho * vol
+        st.inertia = Vector3(*[rho * (ia if k == axial else it) for k in range(3)])
+        ids.append(cid)
+    return ids
+
+
+def build(variant, n, seed, dt, cloud=None):
     """Scene of one variant; returns the ids of the grains."""
     import ellipack
     from yade import O, utils
@@ -141,8 +293,24 @@ def build(variant, n, seed, dt):
         O.bodies.append(utils.wall(0, axis=ax, sense=1, material=mat))
         O.bodies.append(utils.wall(BOX_WIDTH, axis=ax, sense=-1, material=mat))
     O.bodies.append(utils.wall(0, axis=2, sense=1, material=mat))
-    cs, qs = place(n, SHAPES[shape], seed)
-    if preset is None:
+    if cloud is not None:
+        cs, qs = cloud['centres'], cloud['orientations']
+        if len(cs) != n:
+            raise ValueError('the cloud has %d grains, %d asked' % (len(cs), n))
+    elif shape == 'clumps3':
+        cs, qs = place_cloud(n, CLOUD_GROUPS['p2'], seed)   # the pour's cloud of the 2:1 prolate and its clumps
+    else:
+        cs, qs = place(n, SHAPES[shape], seed)
+    if shape == 'clumps3':
+        # YADE's own engines for clumps of spheres: the sphere list with the defaults (CundallStrack's
+        # sphericalBodies=True: the members are spheres; exactAsphericalRot=True for the aspherical clumps)
+        ids = add_clumps(O, cs, qs, mat)
+        O.engines = [ForceResetter(),
+                     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], label='collider'),
+                     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                                     [Law2_ScGeom_FrictPhys_CundallStrack()], label='interactionLoop'),
+                     NewtonIntegrator(gravity=(0, 0, -GRAVITY), damping=DEFAULT_DAMPING, label='newton')]
+    elif preset is None:
         ids = [O.bodies.append(utils.sphere(tuple(c), D_EQ / 2, material=mat)) for c in cs]
         asph = shape == 'spheres-asph'
         for i in ids:
@@ -210,7 +378,10 @@ def first_rest(series, translational=False):
 
 
 def packing(O):
-    """phi in deposit's default window and Z (non-rattler backbone, walls counting)."""
+    """phi in deposit's default window and Z (non-rattler backbone, walls counting); NaN for
+    a scene of clumps (the snapshot would take their member spheres for grains)."""
+    if any(b.isClump for b in O.bodies):
+        return float('nan'), float('nan'), float('nan')
     from ellipack import analysis
     from ellipack.scene import snapshotFromScene
     snap = snapshotFromScene(O, container={'kind': 'box', 'lo': [0, 0, 0], 'hi': [BOX_WIDTH, BOX_WIDTH, 1.0]})
@@ -277,6 +448,8 @@ def configure(O, variant):
         for f in ig2_functors(O):
             f.accuracy = preset
         return
+    if shape == 'clumps3':   # its state is its own (no other variant shares it)
+        return
     asph = shape == 'spheres-asph'
     for b in O.bodies:
         if b.shape.__class__.__name__ == 'Sphere':
@@ -300,7 +473,7 @@ def run_prepare(a):
     """Pour one shape for --steps steps (Balanced for ellipsoids) and save the state."""
     import ellipack  # noqa: F401
     from yade import O
-    variant = a.prepare if a.prepare == 'spheres' else a.prepare + '-balanced'
+    variant = a.prepare if a.prepare in ('spheres', 'clumps3') else a.prepare + '-balanced'
     ids = build(variant, a.grains, a.seed, a.dt)
     scale = sum(O.bodies[i].state.mass for i in ids) * 9.81 * D_EQ
     t = time.perf_counter()
