@@ -41,8 +41,20 @@ interaction's previous normal and compared with Exact (depth / Lref, normal angl
 ``--rest-seeds`` runs the whole pour until deposit's rest criterion holds (steps to
 rest, phi, Z over seeds).
 
+The whole pour (issue 27; ``--pour STEPS``, 80000 there, instead of the windows): every
+variant pours from step 0 for STEPS steps from its shape's cloud (CLOUD_GROUPS: the sphere
+rows and 1:1:1 share one, the 2:1 prolates and the clumps another, placed without overlap for
+both), the same dt and material; ``--chunk`` steps (1000) are timed at a time around
+``O.step()`` calls (wall and CPU time of the process), each chunk recorded with the contacts
+and interactions per grain. ``--repeats`` rounds (>= 1; 3 or more for the median) in fresh
+processes, interleaved over ``--builds`` and variants; per variant the median total and the
+median over rounds of the ratio to the same build's YADE spheres of the same round, for the
+whole pour and for each of ``--pour-stages`` stages (2: the two halves), and a SHA-1 of the
+final state (bitwise the same in every round and build?). ``--markdown`` prints its tables.
+
     /usr/bin/python3 scripts/bench_scene.py --out bench.json      # doc/performance.md
     /usr/bin/python3 scripts/bench_scene.py --grains 300 --prepare-steps 5000 --steps 200 --variants spheres,p2:1-balanced
+    /usr/bin/python3 scripts/bench_scene.py --pour 80000 --repeats 3 --builds before=DIR,after=DIR --out pour.json  # issue 27
 """
 import argparse
 import json
@@ -64,6 +76,11 @@ PHI_COLUMN = 0.2          # packing fraction of the initial column
 SHAPES = {'spheres': None, 'spheres-asph': None, 'e1:1:1': 1.0, 'p2:1': 2.0, 'o1:2': 0.5, 'p4:1': 4.0}
 PRESETS = ('fast', 'balanced', 'exact')
 ALL_VARIANTS = ['spheres', 'spheres-asph', 'clumps3'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+#: the variants of the window measurement (--steps) and of the whole pour (--pour) when --variants is not given
+WINDOW_VARIANTS = 'spheres,spheres-asph,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced'
+POUR_VARIANTS = 'spheres,spheres-asph,clumps3,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced'
+#: the goals of issue 27 (wall time of the whole pour x YADE spheres), for the Balanced rows
+GOALS = {'e1:1:1': 1.2, 'p2:1': 1.7, 'o1:2': 1.9, 'p4:1': 2.2}
 #: 'clumps3' (YADE clumps of 3 spheres along the axis standing in for the 2:1 prolate): its aspect ratio
 CLUMP_RATIO = 2.0
 #: deposit's final-rest criterion (ellipack.deposit.Stability defaults)
@@ -434,6 +451,145 @@ def run_one(a):
     print(json.dumps(out))
 
 
+def grain_contacts(O):
+    """Distinct pairs of grains (a clump counts once; walls count) with a real interaction."""
+    pairs = set()
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        g1, g2 = (O.bodies[k].clumpId if O.bodies[k].isClumpMember else k for k in (i.id1, i.id2))
+        pairs.add((min(g1, g2), max(g1, g2)))
+    return len(pairs)
+
+
+def state_sha1(O):
+    """SHA-1 of every body's position, orientation, velocity and angular velocity (bit for bit)."""
+    import hashlib
+    import struct
+    h = hashlib.sha1()
+    for b in O.bodies:
+        st = b.state
+        v = [st.pos[k] for k in range(3)] + [st.ori[k] for k in range(4)] + [st.vel[k] for k in range(3)] + [st.angVel[k] for k in range(3)]
+        h.update(struct.pack('<i13d', b.id, *[float(x) for x in v]))
+    return h.hexdigest()
+
+
+def run_pour(a):
+    """The whole pour of one variant from the shared cloud (fresh process): --steps steps in
+    chunks of --chunk steps, each timed around O.step() calls (wall and CPU time of this
+    process); prints the JSON of the run as the last line."""
+    import ellipack  # noqa: F401
+    from ellipack.settling import timedSteps   # O.step() in a loop (O.run(n, True) returns in 40 ms ticks)
+    from yade import O
+    with open(a.cloud) as fh:
+        cloud = json.load(fh)
+    ids = build(a.pour_one, a.grains, None, a.dt, cloud=cloud)
+    n = len(ids)
+    clumps = split_variant(a.pour_one)[0] == 'clumps3'
+    for f in ig2_functors(O):
+        f.resetCounters()
+    coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+    chunks, done = [], 0
+    while done < a.steps:
+        k = min(a.chunk, a.steps - done)
+        wall, cpu = timedSteps(O, k)
+        done += k
+        real = O.interactions.countReal()
+        chunks.append({'steps': done, 'wall': wall, 'cpu': cpu, 'realPerGrain': real / n, 'interactionsPerGrain': len(O.interactions) / n,
+                       'contactsPerGrain': (grain_contacts(O) if clumps else real) / n})
+    phi, z, z_all = packing(O)
+    out = {'variant': a.pour_one, 'grains': n, 'bodies': len(O.bodies), 'steps': done, 'chunk': a.chunk, 'dt': O.dt,
+           'wall': sum(c['wall'] for c in chunks), 'cpu': sum(c['cpu'] for c in chunks), 'chunks': chunks,
+           'phi': phi, 'Z': z, 'Z_all': z_all, 'colliderRuns': coll.numAction, 'stateSha1': state_sha1(O)}
+    f = ig2_functors(O)
+    if f:
+        out.update({k: sum(getattr(x, k) for x in f) for k in ('nSolves', 'nIterations', 'nNotConverged', 'nSeparated', 'nDegenerate')})
+    print(json.dumps(out))
+
+
+def stage_bounds(steps, stages, chunk):
+    """(first, last) step of each of ``stages`` stages of a pour of ``steps`` steps, on chunk boundaries."""
+    chunks = -(-steps // chunk)
+    ends = [min(steps, chunk * (chunks * k // stages)) for k in range(stages + 1)]
+    return list(zip(ends[:-1], ends[1:]))
+
+
+def stage_sum(res, key, lo, hi):
+    """Sum of a chunk record over the chunks that end in (lo, hi]."""
+    return sum(c[key] for c in res['chunks'] if lo < c['steps'] <= hi)
+
+
+def pour_main(a, variants, builds, log):
+    """The whole pour (--pour STEPS) of every variant from one shared cloud, --repeats rounds
+    in fresh processes interleaved over builds and variants; per variant the median total
+    and the median over rounds of the ratio to the same build's spheres of the same round
+    (whole pour and per stage)."""
+    import numpy as np
+    import ellipack  # noqa: F401
+    dt = common_dt()
+    work = a.states or tempfile.mkdtemp(prefix='bench_pour_')
+    os.makedirs(work, exist_ok=True)
+    clouds = {}
+    for g in sorted({cloud_group(v) for v in variants}):
+        fn = os.path.join(work, 'cloud_%s_n%d_s%d.json' % (g, a.grains, a.seed))
+        if not os.path.exists(fn):
+            t = time.perf_counter()
+            cs, qs = place_cloud(a.grains, CLOUD_GROUPS[g], a.seed)
+            with open(fn, 'w') as fh:
+                json.dump({'grains': a.grains, 'seed': a.seed, 'kinds': CLOUD_GROUPS[g], 'centres': cs, 'orientations': qs}, fh)
+            log('cloud %s of %d grains (no overlap for %s) in %.0f s: %s' % (g, a.grains, CLOUD_GROUPS[g], time.perf_counter() - t, fn))
+        clouds[g] = fn
+    cc, cr = clump3()
+    vol, ia, it = axial_union_props(cc[:, 0], cr)
+    out = {'mode': 'pour', 'grains': a.grains, 'pourSteps': a.pour, 'chunk': a.chunk, 'stages': stage_bounds(a.pour, a.pour_stages, a.chunk),
+           'repeats': a.repeats, 'dt': dt, 'seed': a.seed, 'builds': builds, 'variants': variants, 'clouds': clouds, 'cloudGroups': CLOUD_GROUPS,
+           'clump3': {'centres': cc.tolist(), 'radii': cr.tolist(), 'volume': vol, 'spheroidVolume': math.pi / 6 * D_EQ ** 3,
+                      'inertiaPerDensity': [ia, it, it]},
+           'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()), 'cpus': os.cpu_count(), 'loadBefore': os.getloadavg()}
+    runs = {(b, v): [] for b, _ in builds for v in variants}
+    t0 = time.perf_counter()
+    for r in range(a.repeats):
+        for b, path in builds:
+            for v in variants:
+                res = spawn(['--pour-one', v, '--cloud', clouds[cloud_group(v)], '--grains', str(a.grains), '--steps', str(a.pour), '--chunk', str(a.chunk),
+                             '--dt', repr(dt)], path)
+                runs[(b, v)].append(res)
+                log('%-6s %-16s round %d: wall %.2f s, CPU %.2f s (%.4f ms/step), %.2f contacts/grain at the end  [%.0f s so far]' % (
+                    b, v, r, res['wall'], res['cpu'], 1e3 * res['wall'] / res['steps'], res['chunks'][-1]['contactsPerGrain'],
+                    time.perf_counter() - t0))
+    table = {}
+    for (b, v), rs in runs.items():
+        row = {'wall': float(np.median([x['wall'] for x in rs])), 'cpu': float(np.median([x['cpu'] for x in rs])),
+               'wallAll': [x['wall'] for x in rs], 'cpuAll': [x['cpu'] for x in rs],
+               'stateSha1': [x['stateSha1'] for x in rs], 'phi': rs[0]['phi'], 'Z': rs[0]['Z'],
+               'contactsPerGrainEnd': rs[0]['chunks'][-1]['contactsPerGrain'], 'realPerGrainEnd': rs[0]['chunks'][-1]['realPerGrain'],
+               'interactionsPerGrainMean': float(np.mean([c['interactionsPerGrain'] for c in rs[0]['chunks']])),
+               # contacts per grain at the end of each stage (the pour is deterministic: round 0 stands for all)
+               'contactsPerGrainStage': [[c for c in rs[0]['chunks'] if c['steps'] <= hi][-1]['contactsPerGrain'] for _, hi in out['stages']]}
+        row['sameStateEveryRound'] = len(set(row['stateSha1'])) == 1
+        row['sameStateAsFirstBuild'] = set(row['stateSha1']) == {x['stateSha1'] for x in runs[(builds[0][0], v)]}
+        for name, refv in (('', 'spheres'), ('Clumps3', 'clumps3')):
+            ref = runs.get((b, refv))
+            if not ref:
+                continue
+            for key in ('wall', 'cpu'):
+                per = [x[key] / s[key] for x, s in zip(rs, ref)]
+                row['%sRatio%sPerRound' % (key, name)] = per
+                row['%sRatio%s' % (key, name)] = float(np.median(per))
+                stages = [[stage_sum(x, key, lo, hi) / stage_sum(s, key, lo, hi) for lo, hi in out['stages']] for x, s in zip(rs, ref)]
+                row['%sRatio%sPerStagePerRound' % (key, name)] = stages
+                row['%sRatio%sPerStage' % (key, name)] = [float(np.median(col)) for col in zip(*stages)]
+        table['%s %s' % (b, v)] = row
+    out['table'] = table
+    out['seconds'] = time.perf_counter() - t0
+    out['loadAfter'] = os.getloadavg()
+    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
+    print(json.dumps(out, indent=1))
+    if a.out:
+        with open(a.out, 'w') as fh:
+            json.dump(out, fh, indent=1)
+
+
 def configure(O, variant):
     """Turn a loaded state of a variant's shape into the variant: the preset of the
     ellipsoid functors, or the aspherical flags of the sphere rows."""
@@ -638,8 +794,65 @@ def summary(rows, key):
             'all': v.tolist(), 'missing': len(rows) - len(v)}
 
 
+def goal_cell(variant, ratio, clumps=None):
+    """The issue-27 goal of a row and whether the wall ratio meets it ('–' for rows without one)."""
+    shape, preset = split_variant(variant)
+    if preset != 'balanced' or shape not in GOALS:
+        return '–'
+    g = GOALS[shape]
+    cell = '≤ %.1f: %s' % (g, 'met' if ratio is not None and ratio <= g else 'not met')
+    if shape == 'p2:1' and clumps is not None:
+        cell += ' (%.2f × clumps3; ≤ 0.8 asked)' % clumps
+    return cell
+
+
+def markdown_pour(out):
+    """The current table of doc/performance.md from a --pour result JSON, and the stages."""
+    t = out['table']
+    builds = [b for b, _ in out['builds']]
+    variants = out['variants']
+    pre = (lambda b: '%s: ' % b) if len(builds) > 1 else (lambda b: '')
+    f2 = lambda x: '%.2f' % x if x is not None else '–'  # noqa: E731
+    lines = ['Whole pour of %d grains, %d steps (dt %.3g s, chunks of %d steps timed around O.step()) from the cloud of each shape, '
+             'wall and CPU time against YADE spheres of the same build and round (median over %d rounds, interleaved in fresh '
+             'processes):' % (out['grains'], out['pourSteps'], out['dt'], out['chunk'], out['repeats']), '']
+    head = ['variant']
+    for b in builds:
+        head += [pre(b) + 'wall × spheres', pre(b) + 'CPU × spheres']
+    head += ['goal (issue 27, wall)']
+    lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    last = builds[-1]
+    for v in variants:
+        row = [v]
+        for b in builds:
+            r = t['%s %s' % (b, v)]
+            row += [f2(r.get('wallRatio')), f2(r.get('cpuRatio'))]
+        r = t['%s %s' % (last, v)]
+        row.append(goal_cell(v, r.get('wallRatio'), r.get('wallRatioClumps3')))
+        lines.append('| ' + ' | '.join(row) + ' |')
+    lines.append('')
+    stages = out['stages']
+    sname = ['steps %d–%d' % (lo, hi) for lo, hi in stages]
+    head = ['variant', 'wall [s] (median)', 'CPU [s] (median)', 'wall / step [ms]'] + ['wall × spheres, ' + x for x in sname] + \
+        ['contacts / grain at %d' % hi for _, hi in stages] + ['interactions / grain (mean)', 'end state: same every round' +
+                                                              (', same as %s' % builds[0] if len(builds) > 1 else '')]
+    lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for b in builds:
+        for v in variants:
+            r = t['%s %s' % (b, v)]
+            st = r.get('wallRatioPerStage') or [None] * len(stages)
+            same = ('yes' if r['sameStateEveryRound'] else 'no') + ((', yes' if r['sameStateAsFirstBuild'] else ', no') if len(builds) > 1 else '')
+            lines.append('| ' + ' | '.join([pre(b) + v, '%.2f' % r['wall'], '%.2f' % r['cpu'], '%.4f' % (1e3 * r['wall'] / out['pourSteps'])] +
+                                           [f2(x) for x in st] + ['%.2f' % x for x in r['contactsPerGrainStage']] +
+                                           ['%.2f' % r['interactionsPerGrainMean'], same]) + ' |')
+    lines.append('')
+    return '\n'.join(lines)
+
+
 def markdown(out):
     """The tables of doc/performance.md from a result JSON (--markdown FILE)."""
+    if out.get('mode') == 'pour':
+        return markdown_pour(out)
     t = out['table']
     builds = [b for b, _ in out['builds']]
     variants = []
@@ -694,7 +907,11 @@ def main():
     ap.add_argument('--warmup', type=int, default=20, help='untimed steps after loading, before a window')
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--variants', default='spheres,spheres-asph,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced')
+    ap.add_argument('--variants', default=None, help='comma-separated (default: %s; with --pour: %s)' % (WINDOW_VARIANTS, POUR_VARIANTS))
+    ap.add_argument('--pour', type=int, default=0, metavar='STEPS',
+                    help='measure the whole pour instead: STEPS steps of every variant from one shared cloud (issue 27: 80000)')
+    ap.add_argument('--chunk', type=int, default=1000, help='steps of a timed chunk of the pour')
+    ap.add_argument('--pour-stages', type=int, default=2, help='stages of the pour with their own ratio (2: first and second half)')
     ap.add_argument('--builds', default='',
                     help='name=PYTHONPATH,... of the builds compared in the same sitting (default: the current PYTHONPATH, named "this")')
     ap.add_argument('--states', default=None, help='folder of saved states to reuse (made there if missing)')
@@ -709,6 +926,8 @@ def main():
     ap.add_argument('--dt', type=float, help=argparse.SUPPRESS)
     ap.add_argument('--save', help=argparse.SUPPRESS)
     ap.add_argument('--load', help=argparse.SUPPRESS)
+    ap.add_argument('--pour-one', help=argparse.SUPPRESS)
+    ap.add_argument('--cloud', help=argparse.SUPPRESS)
     ap.add_argument('--prepare', help=argparse.SUPPRESS)
     ap.add_argument('--cg', action='store_true', help=argparse.SUPPRESS)
     ap.add_argument('--windows', default='2', help=argparse.SUPPRESS)
@@ -726,16 +945,24 @@ def main():
         return run_prepare(a)
     if a.load and a.one:
         return run_steps(a) if a.cg else run_window(a)
+    if a.pour_one:
+        return run_pour(a)
     if a.one:
         return run_one(a)
     if a.errors is not None:
         print(json.dumps(preset_errors(a.errors)))
         return
+    if a.variants is None:
+        a.variants = POUR_VARIANTS if a.pour else WINDOW_VARIANTS
     variants = [v.strip() for v in a.variants.split(',') if v.strip()]
     rest_variants = [v.strip() for v in a.rest_variants.split(',') if v.strip()] if a.rest_seeds else []
     for v in variants + rest_variants:
         split_variant(v)
     builds = [tuple(b.split('=', 1)) for b in a.builds.split(',') if b] or [('this', os.environ.get('PYTHONPATH'))]
+    if a.pour:
+        if a.pour < 0 or a.chunk <= 0 or not 1 <= a.pour_stages <= a.pour // a.chunk or a.repeats < 1:
+            raise ValueError('--pour %d: needs --chunk > 0, 1 <= --pour-stages <= pour / chunk and --repeats >= 1' % a.pour)
+        return pour_main(a, variants, builds, lambda *x: print(*x, file=sys.stderr, flush=True))
     import numpy as np
     import ellipack  # noqa: F401
     dt = common_dt()
