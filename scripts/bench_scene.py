@@ -909,7 +909,7 @@ def main():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--variants', default=None, help='comma-separated (default: %s; with --pour: %s)' % (WINDOW_VARIANTS, POUR_VARIANTS))
     ap.add_argument('--pour', type=int, default=0, metavar='STEPS',
-                    help='measure the whole pour instead: STEPS steps of every variant from one shared cloud (issue 27: 80000)')
+                    help='measure the whole pour instead: STEPS steps of every variant from step 0, from its shape\'s cloud (issue 27: 80000)')
     ap.add_argument('--chunk', type=int, default=1000, help='steps of a timed chunk of the pour')
     ap.add_argument('--pour-stages', type=int, default=2, help='stages of the pour with their own ratio (2: first and second half)')
     ap.add_argument('--builds', default='',
