@@ -18,6 +18,10 @@ Variants (``--variants``, default all):
 * ``e1:1:1``, ``p2:1``, ``o1:2``, ``p4:1`` with a preset suffix (``-fast``,
   ``-balanced``, ``-exact``): ellipack ellipsoids (sphere-shaped, prolate 2:1,
   oblate 1:2, prolate 4:1) with ``ellipack.engines(accuracy=...)``;
+* ``clumps3``: what a YADE user takes instead of a 2:1 prolate: YADE clumps of 3 spheres on the
+  axis (``clump3``: a middle sphere of the equatorial radius and two end spheres of the
+  spheroid's cross-section radius where they reach its tips, scaled so that the union has the
+  spheroid's volume; mass and inertia of that union), YADE's sphere engines with their defaults;
 * any of them with a suffix ``@F`` (e.g. ``p2:1-balanced@0.1``): the collider's
   ``verletDist`` set to F x the equivalent radius (the sweep trade, doc/performance.md).
 
@@ -37,8 +41,20 @@ interaction's previous normal and compared with Exact (depth / Lref, normal angl
 ``--rest-seeds`` runs the whole pour until deposit's rest criterion holds (steps to
 rest, phi, Z over seeds).
 
+The whole pour (issue 27; ``--pour STEPS``, 80000 there, instead of the windows): every
+variant pours from step 0 for STEPS steps from its shape's cloud (CLOUD_GROUPS: the sphere
+rows and 1:1:1 share one, the 2:1 prolates and the clumps another, placed without overlap for
+both), the same dt and material; ``--chunk`` steps (1000) are timed at a time around
+``O.step()`` calls (wall and CPU time of the process), each chunk recorded with the contacts
+and interactions per grain. ``--repeats`` rounds (>= 1; 3 or more for the median) in fresh
+processes, interleaved over ``--builds`` and variants; per variant the median total and the
+median over rounds of the ratio to the same build's YADE spheres of the same round, for the
+whole pour and for each of ``--pour-stages`` stages (2: the two halves), and a SHA-1 of the
+final state (bitwise the same in every round and build?). ``--markdown`` prints its tables.
+
     /usr/bin/python3 scripts/bench_scene.py --out bench.json      # doc/performance.md
     /usr/bin/python3 scripts/bench_scene.py --grains 300 --prepare-steps 5000 --steps 200 --variants spheres,p2:1-balanced
+    /usr/bin/python3 scripts/bench_scene.py --pour 80000 --repeats 3 --builds before=DIR,after=DIR --out pour.json  # issue 27
 """
 import argparse
 import json
@@ -59,7 +75,14 @@ BOX_WIDTH = 10 * D_EQ     # box cross-section [m]
 PHI_COLUMN = 0.2          # packing fraction of the initial column
 SHAPES = {'spheres': None, 'spheres-asph': None, 'e1:1:1': 1.0, 'p2:1': 2.0, 'o1:2': 0.5, 'p4:1': 4.0}
 PRESETS = ('fast', 'balanced', 'exact')
-ALL_VARIANTS = ['spheres', 'spheres-asph'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+ALL_VARIANTS = ['spheres', 'spheres-asph', 'clumps3'] + ['%s-%s' % (s, p) for s in ('e1:1:1', 'p2:1', 'o1:2', 'p4:1') for p in PRESETS]
+#: the variants of the window measurement (--steps) and of the whole pour (--pour) when --variants is not given
+WINDOW_VARIANTS = 'spheres,spheres-asph,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced'
+POUR_VARIANTS = 'spheres,spheres-asph,clumps3,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced'
+#: the goals of issue 27 (wall time of the whole pour x YADE spheres), for the Balanced rows
+GOALS = {'e1:1:1': 1.2, 'p2:1': 1.7, 'o1:2': 1.9, 'p4:1': 2.2}
+#: 'clumps3' (YADE clumps of 3 spheres along the axis standing in for the 2:1 prolate): its aspect ratio
+CLUMP_RATIO = 2.0
 #: deposit's final-rest criterion (ellipack.deposit.Stability defaults)
 REST = dict(unbalancedForce=0.05, kineticEnergy=1e-4, maxVelocity=5e-3)
 
@@ -77,7 +100,7 @@ def split_variant(v):
         if not (f > 0 and math.isfinite(f)):
             raise ValueError('variant %r: the verletDist factor after @ must be > 0' % v)
         v = v.split('@', 1)[0]
-    if v in ('spheres', 'spheres-asph'):
+    if v in ('spheres', 'spheres-asph', 'clumps3'):
         return v, None
     shape, _, preset = v.rpartition('-')
     if shape not in SHAPES or preset not in PRESETS:
@@ -89,6 +112,49 @@ def semi_axes(ratio):
     """Spheroid of equivalent diameter D_EQ (ellipack.geometry.spheroid_semi_axes)."""
     from ellipack.geometry import spheroid_semi_axes
     return spheroid_semi_axes(D_EQ, ratio)
+
+
+def clump3():
+    """The 3-sphere clump of the 2:1 prolate of equivalent diameter D_EQ (body frame, axis x):
+    ellipack.multisphere.spheroid_clump with one sphere per side (a middle sphere of the
+    equatorial radius, two end spheres of the cross-section radius where they reach the tips:
+    exactly the spheroid's length and width), then scaled uniformly so that the union of the
+    three spheres has the spheroid's volume (ellipack.multisphere.fit_clump). Returns
+    (centres (3, 3), radii (3,)) [m]."""
+    from ellipack.multisphere import fit_clump
+    c = fit_clump(semi_axes(CLUMP_RATIO), spacing=2.0)   # spacing >= X / r_end (1.5 at 2:1): one sphere per side
+    if len(c.radii) != 3 or abs(c.volume_ratio - 1) > 1e-9:
+        raise RuntimeError('clump3: expected 3 spheres of the spheroid\'s volume, got %d (volume ratio %r)' % (len(c.radii), c.volume_ratio))
+    return c.centers, c.radii
+
+
+def axial_union_props(xs, radii):
+    """Volume, and inertia per unit density about the centroid (axial, transverse), of a union
+    of spheres centred on the x axis, symmetric about x = 0 [m^3, m^5]: Gauss-Legendre between
+    the breakpoints of the largest cross-section radius a(x) (V = int pi a^2, I_axial =
+    int pi a^4 / 2, I_transverse = int pi a^2 (a^2 / 4 + x^2)); exact to round-off."""
+    import numpy as np
+    xs, r = np.asarray(xs, float), np.asarray(radii, float)
+    if abs(np.sum(xs * r ** 3)) > 1e-12 * np.sum(np.abs(xs) * r ** 3 + r ** 4):
+        raise ValueError('axial_union_props: the spheres must be symmetric about x = 0')
+    bps = set(np.concatenate([xs - r, xs + r]).tolist())
+    for i in range(len(r)):
+        for j in range(i + 1, len(r)):
+            d = xs[j] - xs[i]
+            if d != 0:
+                bps.add(xs[i] + (d * d + r[i] ** 2 - r[j] ** 2) / (2 * d))
+    x0, x1 = (xs - r).min(), (xs + r).max()
+    bps = np.array(sorted(b for b in bps if x0 <= b <= x1))
+    g, w = np.polynomial.legendre.leggauss(64)
+    vol = ia = it = 0.
+    for lo, hi in zip(bps[:-1], bps[1:]):
+        x = 0.5 * (hi - lo) * g + 0.5 * (lo + hi)
+        a2 = np.max(r[None, :] ** 2 - (x[:, None] - xs[None, :]) ** 2, axis=1).clip(0)
+        h = 0.5 * (hi - lo)
+        vol += h * np.sum(w * math.pi * a2)
+        ia += h * np.sum(w * math.pi * a2 * a2 / 2)
+        it += h * np.sum(w * math.pi * a2 * (a2 / 4 + x * x))
+    return float(vol), float(ia), float(it)
 
 
 def material():
@@ -125,7 +191,110 @@ def place(n, ratio, seed):
     return cs, qs
 
 
-def build(variant, n, seed, dt):
+#: the clouds of the pour: the variants of a group start from the very same poses, placed without overlap
+#: for every geometry of the group ('sphere': diameter D_EQ, 'clumps3', a spheroid's ratio; the sphere
+#: rows and the 1:1:1 ellipsoids are one geometry). One cloud for all shapes cannot be made at the
+#: column's solid fraction 0.2: a pose must then clear the union of a 4:1 needle and a 1:2 disc
+#: (place_cloud of every shape stalls at 173 of 200 grains after 400 000 tries); every group is placed
+#: with the same seed, column and procedure instead.
+CLOUD_GROUPS = {'s1': [1.0], 'p2': [2.0, 'clumps3'], 'o1_2': [0.5], 'p4': [4.0]}
+
+
+def cloud_group(variant):
+    """The cloud (CLOUD_GROUPS) a variant's pour starts from."""
+    shape, _ = split_variant(variant)
+    if shape.startswith('spheres') or shape == 'e1:1:1':
+        return 's1'
+    return {'clumps3': 'p2', 'p2:1': 'p2', 'o1:2': 'o1_2', 'p4:1': 'p4'}[shape]
+
+
+def place_cloud(n, kinds, seed):
+    """One cloud for several shapes: centres and orientation quaternions (w, x, y, z) of n
+    grains in the column above the box (as :func:`place`) such that no two overlap for ANY of
+    the shapes ``kinds`` (CLOUD_GROUPS values) placed at these poses: spheres of diameter D_EQ,
+    spheroids of ratio r (exact overlap test, ellipack.overlap), the 3-sphere clump (sphere by
+    sphere). Every variant of a pour then starts from the very same poses. Returns (centres
+    (n, 3), quaternions (n, 4)) as lists."""
+    import numpy as np
+    import ellipack
+    from yade.minieigenHP import Quaternion, Vector3
+    rng = np.random.default_rng(seed)
+    kinds = list(dict.fromkeys(kinds))
+    cc, cr = clump3() if 'clumps3' in kinds else (None, None)
+    reach = []
+    for k in kinds:
+        reach.append(D_EQ / 2 if k == 'sphere' else float(np.max(np.linalg.norm(cc, axis=1) + cr)) if k == 'clumps3' else max(semi_axes(k)))
+    rb = max(reach)
+    vol = 4. / 3 * math.pi * (D_EQ / 2) ** 3
+    height = n * vol / (BOX_WIDTH ** 2 * PHI_COLUMN)
+    cs, qs, Rs = np.zeros((0, 3)), [], []
+    tries = 0
+
+    def apart(k, c, q, R, j):
+        if k == 'sphere':
+            return np.linalg.norm(c - cs[j]) >= D_EQ
+        if k == 'clumps3':
+            a, b = c + cc @ R.T, cs[j] + cc @ Rs[j].T
+            return bool(np.all(np.linalg.norm(a[:, None, :] - b[None, :, :], axis=2) >= cr[:, None] + cr[None, :]))
+        sa = semi_axes(k)
+        return not ellipack.overlap(Vector3(*c), Quaternion(*q), Vector3(*sa), Vector3(*cs[j]), Quaternion(*qs[j]), Vector3(*sa))
+
+    while len(qs) < n:
+        tries += 1
+        if tries > 2000 * n:
+            raise RuntimeError('place_cloud: %d of %d grains placed after %d tries (column %.3g m high for %s): too few grains '
+                               'for a column the longest grain fits in' % (len(qs), n, tries, height, kinds))
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        R = np.array(Quaternion(*q).toRotationMatrix())
+        half = np.zeros(3)                                               # tight box of the grain, every shape
+        for k in kinds:
+            if k == 'sphere':
+                h = np.full(3, D_EQ / 2)
+            elif k == 'clumps3':
+                h = np.max(np.abs(cc @ R.T) + cr[:, None], axis=0)
+            else:
+                h = np.sqrt(((R * np.array(semi_axes(k))) ** 2).sum(axis=1))
+            half = np.maximum(half, h)
+        lo = half + 1e-5
+        hi = np.array([BOX_WIDTH, BOX_WIDTH, height]) - half - 1e-5
+        c = lo + rng.random(3) * (hi - lo)   # drawn before the test: one shape's cloud is place()'s, draw for draw
+        if np.any(hi < lo):                  # this orientation does not fit into the column
+            continue
+        near = np.nonzero(np.linalg.norm(cs - c, axis=1) < 2 * rb)[0] if len(cs) else []
+        if not all(apart(k, c, q, R, j) for j in near for k in kinds):
+            continue
+        cs = np.vstack([cs, c])
+        qs.append(q)
+        Rs.append(R)
+    return cs.tolist(), [list(map(float, q)) for q in qs]
+
+
+def add_clumps(O, cs, qs, mat):
+    """The 3-sphere clumps (clump3) at the poses (cs, qs), appended with YADE's
+    BodyContainer.appendClumped; each clump's mass and inertia are then set to those of the
+    union of its spheres (axial_union_props: the spheroid's mass, its volume being the
+    spheroid's) in YADE's principal frame of the clump. Returns the ids of the clumps."""
+    import numpy as np
+    from yade import utils
+    from yade.minieigenHP import Quaternion, Vector3
+    cc, cr = clump3()
+    vol, ia, it = axial_union_props(cc[:, 0], cr)
+    rho = mat.density
+    ids = []
+    for c, q in zip(cs, qs):
+        R = np.array(Quaternion(*q).toRotationMatrix())
+        members = [utils.sphere(tuple(np.asarray(c) + R @ m), r, material=mat) for m, r in zip(cc, cr)]
+        cid, _ = O.bodies.appendClumped(members)
+        st = O.bodies[cid].state
+        axial = int(np.argmin([st.inertia[k] for k in range(3)]))   # prolate: the smallest principal moment is the axis
+        st.mass = rho * vol
+        st.inertia = Vector3(*[rho * (ia if k == axial else it) for k in range(3)])
+        ids.append(cid)
+    return ids
+
+
+def build(variant, n, seed, dt, cloud=None):
     """Scene of one variant; returns the ids of the grains."""
     import ellipack
     from yade import O, utils
@@ -141,8 +310,24 @@ def build(variant, n, seed, dt):
         O.bodies.append(utils.wall(0, axis=ax, sense=1, material=mat))
         O.bodies.append(utils.wall(BOX_WIDTH, axis=ax, sense=-1, material=mat))
     O.bodies.append(utils.wall(0, axis=2, sense=1, material=mat))
-    cs, qs = place(n, SHAPES[shape], seed)
-    if preset is None:
+    if cloud is not None:
+        cs, qs = cloud['centres'], cloud['orientations']
+        if len(cs) != n:
+            raise ValueError('the cloud has %d grains, %d asked' % (len(cs), n))
+    elif shape == 'clumps3':
+        cs, qs = place_cloud(n, CLOUD_GROUPS['p2'], seed)   # the pour's cloud of the 2:1 prolate and its clumps
+    else:
+        cs, qs = place(n, SHAPES[shape], seed)
+    if shape == 'clumps3':
+        # YADE's own engines for clumps of spheres: the sphere list with the defaults (CundallStrack's
+        # sphericalBodies=True: the members are spheres; exactAsphericalRot=True for the aspherical clumps)
+        ids = add_clumps(O, cs, qs, mat)
+        O.engines = [ForceResetter(),
+                     InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], label='collider'),
+                     InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                                     [Law2_ScGeom_FrictPhys_CundallStrack()], label='interactionLoop'),
+                     NewtonIntegrator(gravity=(0, 0, -GRAVITY), damping=DEFAULT_DAMPING, label='newton')]
+    elif preset is None:
         ids = [O.bodies.append(utils.sphere(tuple(c), D_EQ / 2, material=mat)) for c in cs]
         asph = shape == 'spheres-asph'
         for i in ids:
@@ -210,7 +395,10 @@ def first_rest(series, translational=False):
 
 
 def packing(O):
-    """phi in deposit's default window and Z (non-rattler backbone, walls counting)."""
+    """phi in deposit's default window and Z (non-rattler backbone, walls counting); NaN for
+    a scene of clumps (the snapshot would take their member spheres for grains)."""
+    if any(b.isClump for b in O.bodies):
+        return float('nan'), float('nan'), float('nan')
     from ellipack import analysis
     from ellipack.scene import snapshotFromScene
     snap = snapshotFromScene(O, container={'kind': 'box', 'lo': [0, 0, 0], 'hi': [BOX_WIDTH, BOX_WIDTH, 1.0]})
@@ -263,6 +451,145 @@ def run_one(a):
     print(json.dumps(out))
 
 
+def grain_contacts(O):
+    """Distinct pairs of grains (a clump counts once; walls count) with a real interaction."""
+    pairs = set()
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        g1, g2 = (O.bodies[k].clumpId if O.bodies[k].isClumpMember else k for k in (i.id1, i.id2))
+        pairs.add((min(g1, g2), max(g1, g2)))
+    return len(pairs)
+
+
+def state_sha1(O):
+    """SHA-1 of every body's position, orientation, velocity and angular velocity (bit for bit)."""
+    import hashlib
+    import struct
+    h = hashlib.sha1()
+    for b in O.bodies:
+        st = b.state
+        v = [st.pos[k] for k in range(3)] + [st.ori[k] for k in range(4)] + [st.vel[k] for k in range(3)] + [st.angVel[k] for k in range(3)]
+        h.update(struct.pack('<i13d', b.id, *[float(x) for x in v]))
+    return h.hexdigest()
+
+
+def run_pour(a):
+    """The whole pour of one variant from the shared cloud (fresh process): --steps steps in
+    chunks of --chunk steps, each timed around O.step() calls (wall and CPU time of this
+    process); prints the JSON of the run as the last line."""
+    import ellipack  # noqa: F401
+    from ellipack.settling import timedSteps   # O.step() in a loop (O.run(n, True) returns in 40 ms ticks)
+    from yade import O
+    with open(a.cloud) as fh:
+        cloud = json.load(fh)
+    ids = build(a.pour_one, a.grains, None, a.dt, cloud=cloud)
+    n = len(ids)
+    clumps = split_variant(a.pour_one)[0] == 'clumps3'
+    for f in ig2_functors(O):
+        f.resetCounters()
+    coll = next(e for e in O.engines if e.__class__.__name__ == 'InsertionSortCollider')
+    chunks, done = [], 0
+    while done < a.steps:
+        k = min(a.chunk, a.steps - done)
+        wall, cpu = timedSteps(O, k)
+        done += k
+        real = O.interactions.countReal()
+        chunks.append({'steps': done, 'wall': wall, 'cpu': cpu, 'realPerGrain': real / n, 'interactionsPerGrain': len(O.interactions) / n,
+                       'contactsPerGrain': (grain_contacts(O) if clumps else real) / n})
+    phi, z, z_all = packing(O)
+    out = {'variant': a.pour_one, 'grains': n, 'bodies': len(O.bodies), 'steps': done, 'chunk': a.chunk, 'dt': O.dt,
+           'wall': sum(c['wall'] for c in chunks), 'cpu': sum(c['cpu'] for c in chunks), 'chunks': chunks,
+           'phi': phi, 'Z': z, 'Z_all': z_all, 'colliderRuns': coll.numAction, 'stateSha1': state_sha1(O)}
+    f = ig2_functors(O)
+    if f:
+        out.update({k: sum(getattr(x, k) for x in f) for k in ('nSolves', 'nIterations', 'nNotConverged', 'nSeparated', 'nDegenerate')})
+    print(json.dumps(out))
+
+
+def stage_bounds(steps, stages, chunk):
+    """(first, last) step of each of ``stages`` stages of a pour of ``steps`` steps, on chunk boundaries."""
+    chunks = -(-steps // chunk)
+    ends = [min(steps, chunk * (chunks * k // stages)) for k in range(stages + 1)]
+    return list(zip(ends[:-1], ends[1:]))
+
+
+def stage_sum(res, key, lo, hi):
+    """Sum of a chunk record over the chunks that end in (lo, hi]."""
+    return sum(c[key] for c in res['chunks'] if lo < c['steps'] <= hi)
+
+
+def pour_main(a, variants, builds, log):
+    """The whole pour (--pour STEPS) of every variant from one shared cloud, --repeats rounds
+    in fresh processes interleaved over builds and variants; per variant the median total
+    and the median over rounds of the ratio to the same build's spheres of the same round
+    (whole pour and per stage)."""
+    import numpy as np
+    import ellipack  # noqa: F401
+    dt = common_dt()
+    work = a.states or tempfile.mkdtemp(prefix='bench_pour_')
+    os.makedirs(work, exist_ok=True)
+    clouds = {}
+    for g in sorted({cloud_group(v) for v in variants}):
+        fn = os.path.join(work, 'cloud_%s_n%d_s%d.json' % (g, a.grains, a.seed))
+        if not os.path.exists(fn):
+            t = time.perf_counter()
+            cs, qs = place_cloud(a.grains, CLOUD_GROUPS[g], a.seed)
+            with open(fn, 'w') as fh:
+                json.dump({'grains': a.grains, 'seed': a.seed, 'kinds': CLOUD_GROUPS[g], 'centres': cs, 'orientations': qs}, fh)
+            log('cloud %s of %d grains (no overlap for %s) in %.0f s: %s' % (g, a.grains, CLOUD_GROUPS[g], time.perf_counter() - t, fn))
+        clouds[g] = fn
+    cc, cr = clump3()
+    vol, ia, it = axial_union_props(cc[:, 0], cr)
+    out = {'mode': 'pour', 'grains': a.grains, 'pourSteps': a.pour, 'chunk': a.chunk, 'stages': stage_bounds(a.pour, a.pour_stages, a.chunk),
+           'repeats': a.repeats, 'dt': dt, 'seed': a.seed, 'builds': builds, 'variants': variants, 'clouds': clouds, 'cloudGroups': CLOUD_GROUPS,
+           'clump3': {'centres': cc.tolist(), 'radii': cr.tolist(), 'volume': vol, 'spheroidVolume': math.pi / 6 * D_EQ ** 3,
+                      'inertiaPerDensity': [ia, it, it]},
+           'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()), 'cpus': os.cpu_count(), 'loadBefore': os.getloadavg()}
+    runs = {(b, v): [] for b, _ in builds for v in variants}
+    t0 = time.perf_counter()
+    for r in range(a.repeats):
+        for b, path in builds:
+            for v in variants:
+                res = spawn(['--pour-one', v, '--cloud', clouds[cloud_group(v)], '--grains', str(a.grains), '--steps', str(a.pour), '--chunk', str(a.chunk),
+                             '--dt', repr(dt)], path)
+                runs[(b, v)].append(res)
+                log('%-6s %-16s round %d: wall %.2f s, CPU %.2f s (%.4f ms/step), %.2f contacts/grain at the end  [%.0f s so far]' % (
+                    b, v, r, res['wall'], res['cpu'], 1e3 * res['wall'] / res['steps'], res['chunks'][-1]['contactsPerGrain'],
+                    time.perf_counter() - t0))
+    table = {}
+    for (b, v), rs in runs.items():
+        row = {'wall': float(np.median([x['wall'] for x in rs])), 'cpu': float(np.median([x['cpu'] for x in rs])),
+               'wallAll': [x['wall'] for x in rs], 'cpuAll': [x['cpu'] for x in rs],
+               'stateSha1': [x['stateSha1'] for x in rs], 'phi': rs[0]['phi'], 'Z': rs[0]['Z'],
+               'contactsPerGrainEnd': rs[0]['chunks'][-1]['contactsPerGrain'], 'realPerGrainEnd': rs[0]['chunks'][-1]['realPerGrain'],
+               'interactionsPerGrainMean': float(np.mean([c['interactionsPerGrain'] for c in rs[0]['chunks']])),
+               # contacts per grain at the end of each stage (the pour is deterministic: round 0 stands for all)
+               'contactsPerGrainStage': [[c for c in rs[0]['chunks'] if c['steps'] <= hi][-1]['contactsPerGrain'] for _, hi in out['stages']]}
+        row['sameStateEveryRound'] = len(set(row['stateSha1'])) == 1
+        row['sameStateAsFirstBuild'] = set(row['stateSha1']) == {x['stateSha1'] for x in runs[(builds[0][0], v)]}
+        for name, refv in (('', 'spheres'), ('Clumps3', 'clumps3')):
+            ref = runs.get((b, refv))
+            if not ref:
+                continue
+            for key in ('wall', 'cpu'):
+                per = [x[key] / s[key] for x, s in zip(rs, ref)]
+                row['%sRatio%sPerRound' % (key, name)] = per
+                row['%sRatio%s' % (key, name)] = float(np.median(per))
+                stages = [[stage_sum(x, key, lo, hi) / stage_sum(s, key, lo, hi) for lo, hi in out['stages']] for x, s in zip(rs, ref)]
+                row['%sRatio%sPerStagePerRound' % (key, name)] = stages
+                row['%sRatio%sPerStage' % (key, name)] = [float(np.median(col)) for col in zip(*stages)]
+        table['%s %s' % (b, v)] = row
+    out['table'] = table
+    out['seconds'] = time.perf_counter() - t0
+    out['loadAfter'] = os.getloadavg()
+    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
+    print(json.dumps(out, indent=1))
+    if a.out:
+        with open(a.out, 'w') as fh:
+            json.dump(out, fh, indent=1)
+
+
 def configure(O, variant):
     """Turn a loaded state of a variant's shape into the variant: the preset of the
     ellipsoid functors, or the aspherical flags of the sphere rows."""
@@ -281,6 +608,8 @@ def configure(O, variant):
             raise ValueError('variant %s: this build has no accuracy %r (it has %s)' % (variant, preset, scene.accuracies()))
         for f in ig2_functors(O):
             f.accuracy = preset
+        return
+    if shape == 'clumps3':   # its state is its own (no other variant shares it)
         return
     asph = shape == 'spheres-asph'
     for b in O.bodies:
@@ -305,7 +634,7 @@ def run_prepare(a):
     """Pour one shape for --steps steps (Balanced for ellipsoids) and save the state."""
     import ellipack  # noqa: F401
     from yade import O
-    variant = a.prepare if a.prepare == 'spheres' else a.prepare + '-balanced'
+    variant = a.prepare if a.prepare in ('spheres', 'clumps3') else a.prepare + '-balanced'
     ids = build(variant, a.grains, a.seed, a.dt)
     scale = sum(O.bodies[i].state.mass for i in ids) * 9.81 * D_EQ
     t = time.perf_counter()
@@ -470,8 +799,65 @@ def summary(rows, key):
             'all': v.tolist(), 'missing': len(rows) - len(v)}
 
 
+def goal_cell(variant, ratio, clumps=None):
+    """The issue-27 goal of a row and whether the wall ratio meets it ('–' for rows without one)."""
+    shape, preset = split_variant(variant)
+    if preset != 'balanced' or shape not in GOALS:
+        return '–'
+    g = GOALS[shape]
+    cell = '≤ %.1f: %s' % (g, 'met' if ratio is not None and ratio <= g else 'not met')
+    if shape == 'p2:1' and clumps is not None:
+        cell += ' (%.2f × clumps3; ≤ 0.8 asked)' % clumps
+    return cell
+
+
+def markdown_pour(out):
+    """The current table of doc/performance.md from a --pour result JSON, and the stages."""
+    t = out['table']
+    builds = [b for b, _ in out['builds']]
+    variants = out['variants']
+    pre = (lambda b: '%s: ' % b) if len(builds) > 1 else (lambda b: '')
+    f2 = lambda x: '%.2f' % x if x is not None else '–'  # noqa: E731
+    lines = ['Whole pour of %d grains, %d steps (dt %.3g s, chunks of %d steps timed around O.step()) from the cloud of each shape, '
+             'wall and CPU time against YADE spheres of the same build and round (median over %d rounds, interleaved in fresh '
+             'processes):' % (out['grains'], out['pourSteps'], out['dt'], out['chunk'], out['repeats']), '']
+    head = ['variant']
+    for b in builds:
+        head += [pre(b) + 'wall × spheres', pre(b) + 'CPU × spheres']
+    head += ['goal (issue 27, wall)']
+    lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    last = builds[-1]
+    for v in variants:
+        row = [v]
+        for b in builds:
+            r = t['%s %s' % (b, v)]
+            row += [f2(r.get('wallRatio')), f2(r.get('cpuRatio'))]
+        r = t['%s %s' % (last, v)]
+        row.append(goal_cell(v, r.get('wallRatio'), r.get('wallRatioClumps3')))
+        lines.append('| ' + ' | '.join(row) + ' |')
+    lines.append('')
+    stages = out['stages']
+    sname = ['steps %d–%d' % (lo, hi) for lo, hi in stages]
+    head = ['variant', 'wall [s] (median)', 'CPU [s] (median)', 'wall / step [ms]'] + ['wall × spheres, ' + x for x in sname] + \
+        ['contacts / grain at %d' % hi for _, hi in stages] + ['interactions / grain (mean)', 'end state: same every round' +
+                                                              (', same as %s' % builds[0] if len(builds) > 1 else '')]
+    lines += ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+    for b in builds:
+        for v in variants:
+            r = t['%s %s' % (b, v)]
+            st = r.get('wallRatioPerStage') or [None] * len(stages)
+            same = ('yes' if r['sameStateEveryRound'] else 'no') + ((', yes' if r['sameStateAsFirstBuild'] else ', no') if len(builds) > 1 else '')
+            lines.append('| ' + ' | '.join([pre(b) + v, '%.2f' % r['wall'], '%.2f' % r['cpu'], '%.4f' % (1e3 * r['wall'] / out['pourSteps'])] +
+                                           [f2(x) for x in st] + ['%.2f' % x for x in r['contactsPerGrainStage']] +
+                                           ['%.2f' % r['interactionsPerGrainMean'], same]) + ' |')
+    lines.append('')
+    return '\n'.join(lines)
+
+
 def markdown(out):
     """The tables of doc/performance.md from a result JSON (--markdown FILE)."""
+    if out.get('mode') == 'pour':
+        return markdown_pour(out)
     t = out['table']
     builds = [b for b, _ in out['builds']]
     variants = []
@@ -526,7 +912,11 @@ def main():
     ap.add_argument('--warmup', type=int, default=20, help='untimed steps after loading, before a window')
     ap.add_argument('--repeats', type=int, default=3)
     ap.add_argument('--seed', type=int, default=1)
-    ap.add_argument('--variants', default='spheres,spheres-asph,e1:1:1-balanced,p2:1-balanced,p2:1-exact,o1:2-balanced,p4:1-balanced')
+    ap.add_argument('--variants', default=None, help='comma-separated (default: %s; with --pour: %s)' % (WINDOW_VARIANTS, POUR_VARIANTS))
+    ap.add_argument('--pour', type=int, default=0, metavar='STEPS',
+                    help='measure the whole pour instead: STEPS steps of every variant from step 0, from its shape\'s cloud (issue 27: 80000)')
+    ap.add_argument('--chunk', type=int, default=1000, help='steps of a timed chunk of the pour')
+    ap.add_argument('--pour-stages', type=int, default=2, help='stages of the pour with their own ratio (2: first and second half)')
     ap.add_argument('--builds', default='',
                     help='name=PYTHONPATH,... of the builds compared in the same sitting (default: the current PYTHONPATH, named "this")')
     ap.add_argument('--states', default=None, help='folder of saved states to reuse (made there if missing)')
@@ -541,6 +931,8 @@ def main():
     ap.add_argument('--dt', type=float, help=argparse.SUPPRESS)
     ap.add_argument('--save', help=argparse.SUPPRESS)
     ap.add_argument('--load', help=argparse.SUPPRESS)
+    ap.add_argument('--pour-one', help=argparse.SUPPRESS)
+    ap.add_argument('--cloud', help=argparse.SUPPRESS)
     ap.add_argument('--prepare', help=argparse.SUPPRESS)
     ap.add_argument('--cg', action='store_true', help=argparse.SUPPRESS)
     ap.add_argument('--windows', default='2', help=argparse.SUPPRESS)
@@ -558,16 +950,24 @@ def main():
         return run_prepare(a)
     if a.load and a.one:
         return run_steps(a) if a.cg else run_window(a)
+    if a.pour_one:
+        return run_pour(a)
     if a.one:
         return run_one(a)
     if a.errors is not None:
         print(json.dumps(preset_errors(a.errors)))
         return
+    if a.variants is None:
+        a.variants = POUR_VARIANTS if a.pour else WINDOW_VARIANTS
     variants = [v.strip() for v in a.variants.split(',') if v.strip()]
     rest_variants = [v.strip() for v in a.rest_variants.split(',') if v.strip()] if a.rest_seeds else []
     for v in variants + rest_variants:
         split_variant(v)
     builds = [tuple(b.split('=', 1)) for b in a.builds.split(',') if b] or [('this', os.environ.get('PYTHONPATH'))]
+    if a.pour:
+        if a.pour < 0 or a.chunk <= 0 or not 1 <= a.pour_stages <= a.pour // a.chunk or a.repeats < 1:
+            raise ValueError('--pour %d: needs --chunk > 0, 1 <= --pour-stages <= pour / chunk and --repeats >= 1' % a.pour)
+        return pour_main(a, variants, builds, lambda *x: print(*x, file=sys.stderr, flush=True))
     import numpy as np
     import ellipack  # noqa: F401
     dt = common_dt()
