@@ -92,15 +92,7 @@ __attribute__((noinline)) bool Ig2_Ellipsoid_Ellipsoid_ScGeom::solve(const share
 		q1 = &E1->preparedAt(state1.ori, l1);
 		q2 = &E2->preparedAt(state2.ori, l2);
 	}
-	const Vector3r* warm = warmNormal(c);
-	if (!p.candidate && warm) {
-		// a contact whose kept normal already is the solution (a settled contact): the solver's
-		// numbers for two support evaluations and a residual (kernel::contactSettled: bitwise
-		// what the call below returns, which is made when it says no)
-		Result rs;
-		if (kernel::contactSettled(state1.pos, *q1, p.c2, *q2, callOptions(force), *warm, rs)) return fill(rs, rs.h1, rs.h2, p);
-	}
-	const Result r = kernel::contactEllipsoidEllipsoid(state1.pos, *q1, p.c2, *q2, callOptions(force), warm);
+	const Result r = kernel::contactEllipsoidEllipsoid(state1.pos, *q1, p.c2, *q2, callOptions(force), warmNormal(c));
 	if (fill(r, r.h1, r.h2, p)) return true;
 	// a candidate found apart keeps the normal of r (fill): g at it is r.distance
 	if (p.candidate && r.distance > 0 && c->geom) parkApart(c, r.distance, d, q1->sMax, q2->sMax);

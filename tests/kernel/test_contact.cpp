@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstring>
 #include <iostream>
 #include <limits>
 
@@ -509,69 +508,4 @@ TEST(Contact, PreparedBodyDataMatchesIndependentFormulas)
 	// a non-finite centre is invalid input too
 	EXPECT_EQ(contactEllipsoidEllipsoid(Vec3d(0, std::numeric_limits<double>::infinity(), 0), prepare(sp), sp.c_W, prepare(sp), opts(Accuracy::Balanced)).status,
 	          ContactStatus::Degenerate);
-}
-
-namespace {
-bool sameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-bool sameBits(const Vec3d& a, const Vec3d& b) { return sameBits(a[0], b[0]) && sameBits(a[1], b[1]) && sameBits(a[2], b[2]); }
-bool sameResult(const ContactResult<double>& a, const ContactResult<double>& b)
-{
-	return a.status == b.status && a.iterations == b.iterations && sameBits(a.normal_W, b.normal_W) && sameBits(a.p1_W, b.p1_W) && sameBits(a.p2_W, b.p2_W)
-	        && sameBits(a.point_W, b.point_W) && sameBits(a.distance, b.distance) && sameBits(a.residual, b.residual) && sameBits(a.h1, b.h1)
-	        && sameBits(a.h2, b.h2);
-}
-} // namespace
-
-// contactSettled (the functors' short path for a contact whose kept normal is the solution) is
-// either bitwise the full solver's answer from the same warm normal, or declines: over settled
-// contacts (warm = the converged normal), contacts that moved a little or a lot since, deep
-// overlaps of needles, pairs apart, invalid input; it must accept the settled ones.
-TEST(Contact, SettledShortPathIsTheSolversAnswer)
-{
-	Rng rng(11);
-	int accepted = 0, declined = 0, settled = 0, settledAccepted = 0;
-	for (const Accuracy acc : { Accuracy::Balanced, Accuracy::Exact })
-		for (int k = 0; k < 3000; ++k) {
-			const auto opt = opts(acc, k % 2 == 0); // (the functors' forced calls converge apart too)
-			Ell        e1 { Vec3d::Zero(), randomRotation(rng), randomShape(rng, 1, 20) };
-			Ell        sh { Vec3d::Zero(), randomRotation(rng), randomShape(rng, logUniform(rng, 0.05, 1), 20) };
-			Ell        e2 = placeAt(e1, sh, randomUnit(rng), uniform(rng, -0.3, 0.02) * std::min(e1.s.minCoeff(), sh.s.minCoeff()));
-			const auto cold = contactEllipsoidEllipsoid(e1, e2, opt);
-			// the next step: moved by nothing (settled), a little, or a lot
-			const int  kind = k % 3;
-			const double step = kind == 0 ? 0 : (kind == 1 ? 1e-9 : 1e-3) * e1.s.minCoeff();
-			Ell        f2 { Vec3d(e2.c_W + step * randomUnit(rng)), rotAbout(randomUnit(rng), kind == 2 ? 1e-3 : 0.0) * e2.R_WB, e2.s };
-			const auto q1 = prepare(e1), q2 = prepare(f2);
-			const auto full = contactEllipsoidEllipsoid(e1.c_W, q1, f2.c_W, q2, opt, &cold.normal_W);
-			ContactResult<double> r;
-			r.distance = 12345;
-			if (contactSettled(e1.c_W, q1, f2.c_W, q2, opt, cold.normal_W, r)) {
-				++accepted;
-				EXPECT_TRUE(sameResult(r, full)) << dump(e1, f2);
-				EXPECT_EQ(full.iterations, 0);
-			} else {
-				++declined;
-				EXPECT_EQ(r.distance, 12345); // untouched
-			}
-			if (kind == 0 && full.status == ContactStatus::Converged && full.iterations == 0) {
-				++settled;
-				settledAccepted += r.distance != 12345;
-			}
-		}
-	EXPECT_GT(accepted, 1000);
-	EXPECT_GT(declined, 500);
-	// a settled contact takes the short path unless it is a deep overlap to certify
-	EXPECT_GT(settledAccepted, 0.9 * settled);
-	// invalid input and two spheres: declined (the full solver's own answer)
-	Ell  s1 { Vec3d::Zero(), Mat3d::Identity(), Vec3d(1, 1, 1) }, s2 { Vec3d(1.9, 0, 0), Mat3d::Identity(), Vec3d(1, 1, 1) };
-	ContactResult<double> r;
-	EXPECT_FALSE(contactSettled(s1.c_W, prepare(s1), s2.c_W, prepare(s2), opts(Accuracy::Balanced), Vec3d(1, 0, 0), r));
-	Ell  p1 { Vec3d::Zero(), Mat3d::Identity(), Vec3d(2, 1, 1) }, p2 { Vec3d(3.9, 0, 0), Mat3d::Identity(), Vec3d(2, 1, 1) };
-	EXPECT_TRUE(contactSettled(p1.c_W, prepare(p1), p2.c_W, prepare(p2), opts(Accuracy::Balanced), Vec3d(1, 0, 0), r));
-	EXPECT_NEAR(r.distance, -0.1, 1e-15);
-	const double nan = std::numeric_limits<double>::quiet_NaN();
-	EXPECT_FALSE(contactSettled(Vec3d(nan, 0, 0), prepare(p1), p2.c_W, prepare(p2), opts(Accuracy::Balanced), Vec3d(1, 0, 0), r));
-	EXPECT_FALSE(contactSettled(p1.c_W, prepare(p1), p2.c_W, prepare(p2), opts(Accuracy::Balanced), Vec3d(nan, 0, 0), r));
-	EXPECT_FALSE(contactSettled(p1.c_W, prepare(p1), p2.c_W, prepare(p2), opts(Accuracy::Balanced), Vec3d(-1, 0, 0), r)); // implausible
-	EXPECT_FALSE(contactSettled(p1.c_W, prepare(p1), Vec3d(4.5, 0, 0), prepare(p2), opts(Accuracy::Balanced, false), Vec3d(1, 0, 0), r)); // apart
 }

@@ -517,65 +517,6 @@ ContactResult<T> contactEllipsoidEllipsoid(const Vec3<T>& c1_W, const PreparedEl
 	return detail::contactCore(c1_W, q1, c2_W, q2, opt, warmNormal_W);
 }
 
-/// The settled contact (issue 27 §2): a warm normal that already is the solution. The same
-/// numbers, in the same order, as contactEllipsoidEllipsoid's warm start followed by
-/// maximise()'s acceptance of its first iterate (0 Newton steps), without the rest of the
-/// solver; returns true with r set to bitwise what contactEllipsoidEllipsoid(c1_W, q1, c2_W,
-/// q2, opt, &warm_W) returns, or false (r untouched) whenever that call would do anything else:
-/// invalid input, two spheres, coincident centres, bounding spheres apart, no usable or an
-/// implausible warm normal, apart at it, a deep overlap to certify, not converged at it.
-template <class T>
-bool contactSettled(const Vec3<T>& c1_W, const PreparedEllipsoid<T>& q1, const Vec3<T>& c2_W, const PreparedEllipsoid<T>& q2, const ContactOptions<T>& opt,
-                    const Vec3<T>& warm_W, ContactResult<T>& r)
-{
-	using std::abs;
-	using std::max;
-	if (!q1.valid || !q2.valid || (q1.sphere && q2.sphere)) return false;
-	detail::PairProblem<T> P;
-	P.d         = c2_W - c1_W;
-	P.M1p       = &q1.M_W;
-	P.M2p       = &q2.M_W;
-	P.tr1       = q1.trace;
-	P.tr2       = q2.trace;
-	const T R1 = q1.sMax, R2 = q2.sMax;
-	const T Lref = std::min(q1.sMin, q2.sMin);
-	const T dn   = P.d.norm();
-	P.scale      = dn + R1 + R2;
-	P.rhoMinSum  = q1.rhoMin + q2.rhoMin;
-	// (NaN or infinite centres: coincident, or apart, below)
-	if (!(dn > opt.coincidentCentreTolerance * Lref)) return false;
-	const T warm2 = warm_W.squaredNorm();
-	if (!(warm2 > T(0) && warm2 < std::numeric_limits<T>::infinity())) return false;
-	if (dn - R1 - R2 > opt.separationMargin) return false;
-	const T            iw = T(1) / sqrtNoErrno(warm2);
-	detail::Iterate<T> cur;
-	P.eval(Vec3<T>(warm_W[0] * iw, warm_W[1] * iw, warm_W[2] * iw), cur);
-	if (warm_W.dot(P.d) <= T(0)) return false;
-	if (cur.g > opt.separationMargin) return false;
-	Vec3<T>    gt;
-	const T    res    = detail::tangentialResidual(cur, gt);
-	const T    tolAbs = opt.tolerance * Lref;
-	const bool deep   = opt.certifyOverlap && cur.g < T(0) && -cur.g > opt.restartDepthRatio * P.rhoMinSum;
-	if (deep) return false;
-	if (!(res <= tolAbs && (cur.g >= T(0) || -cur.g < P.rhoMinSum))) {
-		// maximise()'s first iterate: the Newton model's gain, A from a fresh tangent basis
-		if (opt.maxIterations <= 0 && res > tolAbs) return false;
-		Vec3<T> t1, t2;
-		T       h11, h12, h22;
-		tangentBasis(cur.n, t1, t2);
-		P.tangentHessian(cur, t1, t2, h11, h12, h22);
-		const T    a = h11 + cur.g, b = h12, c = h22 + cur.g;
-		const T    m = T(0.5) * (a + c), rr = sqrtNoErrno(T(0.25) * (a - c) * (a - c) + b * b);
-		const T    lmin = m - rr, lmax = m + rr;
-		const T    floorA = opt.minCurvatureRatio * max(abs(lmax), Lref);
-		const T    r1 = dot3(t1, gt), r2 = dot3(t2, gt);
-		const bool gainSmall = lmin > T(0) && T(0.5) * (c * r1 * r1 - T(2) * b * r1 * r2 + a * r2 * r2) <= tolAbs * opt.tolerance * (a * c - b * b);
-		if (!((res <= tolAbs || gainSmall) && lmin >= -floorA)) return false;
-	}
-	r = detail::makeResult(ContactStatus::Converged, cur, c1_W, c2_W, 0, res);
-	return true;
-}
-
 /// Signed distance / common normal of two ellipsoids (see the header comment).
 template <class T>
 ContactResult<T> contactEllipsoidEllipsoid(
