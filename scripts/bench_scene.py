@@ -583,11 +583,7 @@ def pour_main(a, variants, builds, log):
     out['table'] = table
     out['seconds'] = time.perf_counter() - t0
     out['loadAfter'] = os.getloadavg()
-    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
-    print(json.dumps(out, indent=1))
-    if a.out:
-        with open(a.out, 'w') as fh:
-            json.dump(out, fh, indent=1)
+    write_result(out, runs, a.out)
 
 
 def configure(O, variant):
@@ -684,6 +680,15 @@ def run_steps(a):
         mark.resetCounters()    # dump: loading and warm-up (discarded)
         O.run(a.cg_steps, True)
         mark.resetCounters()    # dump: the window
+
+
+def write_result(out, runs, path):
+    """Print the result JSON (with every run) and write it to path if given."""
+    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
+    print(json.dumps(out, indent=1))
+    if path:
+        with open(path, 'w') as fh:
+            json.dump(out, fh, indent=1)
 
 
 def spawn(args, pythonpath=None):
@@ -1040,11 +1045,7 @@ def main():
         out['rest'] = {v: {'restStep': summary(rs, 'restStep'), 'restStepTranslational': summary(rs, 'restStepTranslational'),
                            'phi': summary(rs, 'phi'), 'Z': summary(rs, 'Z'), 'cap': a.rest_cap} for v, rs in rest.items()}
     out['loadAfter'] = os.getloadavg()
-    out['runs'] = {'%s %s' % k: v for k, v in runs.items()}
-    print(json.dumps(out, indent=1))
-    if a.out:
-        with open(a.out, 'w') as fh:
-            json.dump(out, fh, indent=1)
+    write_result(out, runs, a.out)
 
 
 if __name__ == '__main__':

@@ -4,38 +4,11 @@ import math
 import numpy as np
 import pytest
 import ellipack
-from yade import utils
-from yade.minieigenHP import Quaternion
-from yade.wrapper import FrictMat, InteractionSorter
+from yade.wrapper import InteractionSorter
+
+from support import falling_pile
 
 mm = 1e-3
-
-
-def _falling_pile(O, seed=7, side=7, layers=5, cell=2.8 * mm, speed=0.1):
-    """Ellipsoids (prolate and oblate, random orientations) on a jittered lattice above
-    the floor of a box of walls, thrown at random (``speed`` [m/s] per component): they
-    collide, fall (gravity 100 m/s², to be quick) and pile up, so the collider creates and
-    erases interactions all along.
-    Ids follow the lattice in a random order, as in a deposited layer."""
-    rng = np.random.default_rng(seed)
-    mat = FrictMat(young=2e6, poisson=0.3, density=2650, frictionAngle=math.atan(0.5))
-    O.materials.append(mat)
-    L = side * cell
-    O.bodies.append([utils.wall(0, axis=2, sense=1, material=mat)]
-                    + [utils.wall(x, axis=a, sense=s, material=mat) for a in (0, 1) for x, s in ((0, 1), (L, -1))])
-    sites = [(i, j, k) for i in range(side) for j in range(side) for k in range(layers)]
-    rng.shuffle(sites)
-    bodies = []
-    for n, (i, j, k) in enumerate(sites):
-        pos = (np.array((i, j, k)) + 0.5 + rng.uniform(-0.1, 0.1, 3)) * cell
-        s = (1.3 * mm, 0.65 * mm, 0.65 * mm) if n % 2 else (1.2 * mm, 1.2 * mm, 0.6 * mm)
-        q = Quaternion(tuple(rng.normal(size=3)), rng.uniform(0, 2 * math.pi))
-        b = ellipack.ellipsoid(tuple(pos), s, orientation=q, material=mat)
-        b.state.vel = tuple(rng.normal(0, speed, 3))
-        bodies.append(b)
-    O.bodies.append(bodies)
-    O.engines = ellipack.engines(O, damping=0.3, gravity=(0, 0, -100), sortInteractions=True)
-    O.dt = 0.3 * ellipack.criticalTimeStep(O)
 
 
 def _sorter(O):
@@ -62,7 +35,7 @@ def _step_gap(m):
 
 
 def test_engines_put_the_sorter_after_the_collider(O):
-    _falling_pile(O)
+    falling_pile(O)
     names = [e.__class__.__name__ for e in O.engines]
     k = names.index('InsertionSortCollider')
     assert names[k + 1] == 'InteractionSorter' and names[k + 2] == 'InteractionLoop'
@@ -74,7 +47,7 @@ def test_engines_put_the_sorter_after_the_collider(O):
 
 
 def test_add_interaction_sorter_to_a_running_scene(O):
-    _falling_pile(O)
+    falling_pile(O)
     _without_sorter(O)
     before = [e.__class__.__name__ for e in O.engines]
     s = ellipack.addInteractionSorter(O, order='memory')
@@ -98,7 +71,7 @@ def test_add_interaction_sorter_to_a_running_scene(O):
 
 
 def test_container_is_in_spatial_order_and_stays_consistent(O):
-    _falling_pile(O)
+    falling_pile(O)
     for _ in range(3000):                      # falling, colliding: the container churns
         O.step()
     sorter = _sorter(O)
@@ -144,7 +117,7 @@ def test_sorting_changes_no_contact(O, tmp_path):
     # reorder the container, and the contacts are the same. The step's contact forces come
     # from the same positions, so they are identical; the grains' new positions differ by
     # the round-off of summing the forces in another order at most.
-    _falling_pile(O)
+    falling_pile(O)
     _without_sorter(O)
     for _ in range(3500):                      # the collider's order, not sorted
         O.step()
@@ -172,7 +145,7 @@ def test_sorting_changes_no_contact(O, tmp_path):
 
 
 def test_sorted_run_is_reproducible_and_reloads(O, tmp_path):
-    _falling_pile(O)
+    falling_pile(O)
     for _ in range(300):
         O.step()
     state = str(tmp_path / 'state.yade.gz')

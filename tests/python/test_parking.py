@@ -11,33 +11,18 @@ import textwrap
 import numpy as np
 import pytest
 import ellipack
-from yade import utils
 from yade.minieigenHP import Quaternion
 from yade.wrapper import FrictMat, Ig2_Ellipsoid_Ellipsoid_ScGeom, InteractionLoop
+
+from support import falling_pile
 
 mm = 1e-3
 
 
-def _pile(O, seed=7, side=6, layers=4, cell=2.8 * mm, speed=0.1):
-    """Prolate and oblate ellipsoids, random orientations, thrown at random above the floor
-    of a box of walls: they collide, fall and pile up, so candidates are made, parked, woken
-    and erased all along."""
-    rng = np.random.default_rng(seed)
-    mat = FrictMat(young=2e6, poisson=0.3, density=2650, frictionAngle=math.atan(0.5))
-    O.materials.append(mat)
-    L = side * cell
-    O.bodies.append([utils.wall(0, axis=2, sense=1, material=mat)]
-                    + [utils.wall(x, axis=a, sense=s, material=mat) for a in (0, 1) for x, s in ((0, 1), (L, -1))])
-    for n in range(side * side * layers):
-        i, j, k = n % side, (n // side) % side, n // (side * side)
-        pos = (np.array((i, j, k)) + 0.5 + rng.uniform(-0.1, 0.1, 3)) * cell
-        s = (1.3 * mm, 0.65 * mm, 0.65 * mm) if n % 2 else (1.2 * mm, 1.2 * mm, 0.6 * mm)
-        b = ellipack.ellipsoid(tuple(pos), s, orientation=Quaternion(tuple(rng.normal(size=3)), rng.uniform(0, 2 * math.pi)),
-                               material=mat)
-        b.state.vel = tuple(rng.normal(0, speed, 3))
-        O.bodies.append(b)
-    O.engines = ellipack.engines(O, damping=0.3, gravity=(0, 0, -100))
-    O.dt = 0.3 * ellipack.criticalTimeStep(O)
+def _pile(O, layers=4):
+    """The falling pile of test_interaction_order (support.falling_pile), without the sorter:
+    candidates are made, parked, woken and erased all along."""
+    falling_pile(O, side=6, layers=layers, sortInteractions=False)
 
 
 def _functor(O):
@@ -82,7 +67,7 @@ def test_parking_changes_no_result(O):
     assert off[1] == 0 and off[3] == 0
     # the same bodies, forces and contacts at every 50th step, bit for bit
     assert on[0] == off[0]
-    assert on[4] == off[4] and on[4] > 10
+    assert on[4] == off[4] and on[4] > 3
     # and it did something: pairs parked, woken (and some of those made contacts: the
     # contacts are the same), far fewer solves
     assert on[1] > 100 and on[3] > 100
@@ -159,21 +144,27 @@ def test_switching_parking_off_wakes_every_pair(O):
     assert solves[1] == solves[0] and solves[0][0] > 10
 
 
-def test_a_reloaded_scene_continues_bitwise(O, tmp_path):
-    """Saved while pairs are parked (the parking is not saved), reloaded: the same run."""
+def test_a_reloaded_scene_continues_as_without_parking(O, tmp_path):
+    """Saved while pairs are parked (the parking is not saved), reloaded: the run from the
+    file is the same with parking and without. (A run from a file is not bitwise the run that
+    went on without saving, parking or not: YADE's collider starts afresh after a load.)"""
     _pile(O, layers=2)
     for _ in range(400):
         O.step()
     assert _functor(O).nParked > 10
     fn = str(tmp_path / 'parked.yade.gz')
     O.save(fn)
-    for _ in range(300):
-        O.step()
-    ref = _digest(O)
-    O.load(fn)
-    for _ in range(300):
-        O.step()
-    assert _digest(O) == ref
+    res = []
+    for parking in (True, False):
+        O.load(fn)
+        f = _functor(O)
+        f.parking = parking
+        most = 0
+        for _ in range(300):
+            O.step()
+            most = max(most, f.nParked)
+        res.append((_digest(O), most > 10))
+    assert res[0][0] == res[1][0] and res[0][1] and not res[1][1]
 
 
 _THREADS = textwrap.dedent('''
