@@ -45,7 +45,14 @@ bool Ig2_Ellipsoid_Ellipsoid_ScGeom::go(const shared_ptr<Shape>& cm1, const shar
 void Ig2_Ellipsoid_Ellipsoid_ScGeom::setParking(bool on)
 {
 	parking = on;
-	parkedPairs.reset(); // the next preStep wakes every parked pair
+	parkedPairs.wakeParked(); // now (Python runs between steps): off takes effect even if no step follows
+}
+
+EllipsoidParkingCb::~EllipsoidParkingCb()
+{
+	// a loop that loses this callback (callbacks reassigned, the loop replaced or gone) would
+	// never wake the pairs parked so far: wake them now (the entries hold their interactions)
+	if (functor) functor->wakeParked();
 }
 
 template <bool keptTried>
@@ -143,6 +150,21 @@ bool ParkedCandidates::park(const shared_ptr<Interaction>& c, Real g, const Vect
 	return true;
 }
 
+void ParkedCandidates::wakeParked()
+{
+	for (const Entry& e : parked)
+		e.I->functorCache.geomExists = true;
+	nWoken += (long)parked.size();
+	parked.clear();
+	for (auto& v : fresh) {
+		for (const Entry& e : v)
+			e.I->functorCache.geomExists = true;
+		nWoken += (long)v.size();
+		v.clear();
+	}
+	iter = -1; // nothing parks before the next preStep(), which then starts afresh
+}
+
 __attribute__((noinline, cold)) void ParkedCandidates::wakeAll(Scene* s)
 {
 	for (const auto& I : *s->interactions)
@@ -183,7 +205,10 @@ void ParkedCandidates::preStep(Scene* s, bool enabled)
 		Pose&        p  = poses[k];
 		// the common case: a tracked body with the same shape object (held by p.shape, so its
 		// address cannot be reused) and the same semi-axes
-		if (continuous && sh && sh == p.shape.get() && lastStep[k] >= 0 && static_cast<const Ellipsoid*>(sh)->semiAxes == p.semiAxes) {
+		// (and a unit orientation: the rotation bound 2 R |dq| holds for unit quaternions; YADE
+		// normalises them every step, a non-unit one set from Python is not tracked)
+		if (continuous && sh && sh == p.shape.get() && lastStep[k] >= 0 && static_cast<const Ellipsoid*>(sh)->semiAxes == p.semiAxes
+		    && std::abs(b->state->ori.squaredNorm() - 1) <= 1e-10) {
 			const State& st    = *b->state;
 			const Real   delta = (st.pos - p.pos).norm() + (p.twoR > 0 ? p.twoR * (st.ori.coeffs() - p.ori.coeffs()).norm() : Real(0));
 			path[k]            = addMotion(path[k], delta);
@@ -195,7 +220,7 @@ void ParkedCandidates::preStep(Scene* s, bool enabled)
 		// (re)start, or not an ellipsoid: no entry of this body may survive
 		structural     = structural || (continuous && lastStep[k] >= 0);
 		const Ellipsoid* e = (sh && sh->getClassIndex() == ellipsoidIndex) ? static_cast<const Ellipsoid*>(sh) : nullptr;
-		if (!e || !(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite())) {
+		if (!e || !(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite()) || !(std::abs(b->state->ori.squaredNorm() - 1) <= 1e-10)) {
 			p.shape.reset();
 			lastStep[k] = -1;
 			continue;

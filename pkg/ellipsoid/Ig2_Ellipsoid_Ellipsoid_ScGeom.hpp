@@ -32,6 +32,8 @@ public:
 	        const bool& force, const shared_ptr<Interaction>& c) override;
 	//! the parking's once-per-step work (EllipsoidParkingCb::stepInit, before the loop)
 	void parkingStep(Scene* s) { parkedPairs.preStep(s, parking); }
+	//! wake every pair parked so far (serial: from Python or a destructor, between steps)
+	void wakeParked() { parkedPairs.wakeParked(); }
 	bool getParking() const { return parking; }
 	void setParking(bool on);
 	long getParked() const { return (long)parkedPairs.size(); }
@@ -55,13 +57,14 @@ REGISTER_SERIALIZABLE(Ig2_Ellipsoid_Ellipsoid_ScGeom);
  * YADE's loop); this one does the functor's parking step and asks for no per-interaction call. */
 class EllipsoidParkingCb : public IntrCallback {
 public:
+	~EllipsoidParkingCb() override;
 	FuncPtr stepInit() override
 	{
 		if (functor) functor->parkingStep(scene);
 		return nullptr;
 	}
 	// clang-format off
-	YADE_CLASS_BASE_DOC_ATTRS(EllipsoidParkingCb,IntrCallback,"Wakes the parked collider candidates of :yref:`functor<EllipsoidParkingCb.functor>` at the start of each step of the :yref:`InteractionLoop` whose :yref:`callbacks<InteractionLoop.callbacks>` hold it (ellipack; ``ellipack.engines()`` puts one in its loop). Without it the functor parks nothing. Costs one call per step; no call per interaction.",
+	YADE_CLASS_BASE_DOC_ATTRS(EllipsoidParkingCb,IntrCallback,"Wakes the parked collider candidates of :yref:`functor<EllipsoidParkingCb.functor>` at the start of each step of the :yref:`InteractionLoop` whose :yref:`callbacks<InteractionLoop.callbacks>` hold it (ellipack; ``ellipack.engines()`` puts one in its loop). Without it the functor parks nothing; when it is destroyed (the loop's callbacks reassigned, the loop replaced) it wakes every pair parked so far. A callback taken out of the loop but kept alive by a Python variable wakes nothing: set the functor's parking to False first. Costs one call per step; no call per interaction.",
 		((shared_ptr<Ig2_Ellipsoid_Ellipsoid_ScGeom>,functor,,,"The ellipsoid–ellipsoid functor of the same loop."))
 	);
 	// clang-format on

@@ -26,7 +26,9 @@
 // bias, so that their rounding never under-counts a motion.
 //
 // Woken: when the bound is reached; all of them when a tracked body's semi-axes change, a body
-// stops being a valid ellipsoid, parking is switched off, and whenever a step passed without
+// stops being a valid ellipsoid or gets a non-unit orientation (set from Python: the rotation
+// bound needs unit quaternions), parking is switched off (at once), the EllipsoidParkingCb is
+// destroyed (callbacks reassigned, loop replaced: at once), and whenever a step passed without
 // this preStep (first step of the functor, after loading a scene — the parking is not saved
 // — after the InteractionLoop was dead or replaced, after O.loadTmp): a full pass sets
 // geomExists = true on every interaction that has a geometry functor (YADE sets it false only
@@ -73,9 +75,9 @@ public:
 	//! new parkings, wake the pairs that may touch; with enabled false, wake every parked pair
 	//! (once) and park nothing in this step
 	void preStep(Scene* scene, bool enabled = true);
-	//! wake every parked pair (and any other interaction YADE would otherwise skip that has a
-	//! geometry functor); the next preStep() starts afresh
-	void reset() { iter = -1; }
+	//! wake every pair parked so far, now, from its entries (serial callers only: Python, a
+	//! destructor); nothing parks before the next preStep()
+	void wakeParked();
 	size_t size() const { return parked.size(); }
 	long   woken() const { return nWoken; }
 

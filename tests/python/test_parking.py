@@ -115,6 +115,82 @@ def test_a_body_turned_in_place_wakes_its_parked_pairs(O):
     assert i.isReal and i.geom.penetrationDepth == pytest.approx(0.8 * mm, rel=1e-6)
 
 
+def _first_contact_after_losing_the_callback(O, parking, lose):
+    """Two prolates side by side, 0.12 mm apart (their boxes overlap), closing at 0.028 m/s:
+    parked after 20 steps; then parking is switched off and the loop loses its parking
+    callback (`lose`); the first step with a contact is returned."""
+    q = Quaternion((0, 0, 1), math.pi / 4)
+    O.bodies.append(ellipack.ellipsoid((0, 0, 0), (2 * mm, 1 * mm, 1 * mm), orientation=q))
+    b = ellipack.ellipsoid((1.5 * mm, -1.5 * mm, 0), (2 * mm, 1 * mm, 1 * mm), orientation=q)
+    b.state.vel = (-0.02, 0.02, 0)
+    O.bodies.append(b)
+    O.engines = ellipack.engines(O, damping=0, gravity=(0, 0, 0))
+    O.dt = 1e-5
+    f = _functor(O)
+    f.parking = parking
+    for _ in range(20):
+        O.step()
+    assert f.nParked == (1 if parking else 0)
+    # the documented way: parking off first, which wakes every parked pair at once (a loop
+    # that loses its callback with pairs parked leaves them skipped: doc/performance.md)
+    f.parking = False
+    assert f.nParked == 0
+    lose(O)
+    for _ in range(1000):
+        O.step()
+        if O.interactions.countReal():
+            return O.iter
+    return None
+
+
+@pytest.mark.parametrize('lose', ['callbacks emptied', 'callbacks reassigned', 'engines replaced'])
+def test_parking_off_before_the_loop_loses_its_callback_misses_nothing(O, lose):
+    from yade.wrapper import SumIntrForcesCb
+
+    def emptied(O):
+        next(e for e in O.engines if isinstance(e, InteractionLoop)).callbacks = []
+
+    def reassigned(O):
+        next(e for e in O.engines if isinstance(e, InteractionLoop)).callbacks = [SumIntrForcesCb()]
+
+    def replaced(O):  # a hand-made list: YADE's own engines, no parking callback
+        from yade.wrapper import (ForceResetter, InsertionSortCollider, Bo1_Ellipsoid_Aabb, Ip2_FrictMat_FrictMat_FrictPhys,
+                                  Law2_ScGeom_FrictPhys_CundallStrack, NewtonIntegrator)
+        O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Ellipsoid_Aabb()], verletDist=0.25 * mm),
+                     InteractionLoop([Ig2_Ellipsoid_Ellipsoid_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                                     [Law2_ScGeom_FrictPhys_CundallStrack(sphericalBodies=False)]),
+                     NewtonIntegrator(damping=0, gravity=(0, 0, 0), exactAsphericalRot=True)]
+
+    how = {'callbacks emptied': emptied, 'callbacks reassigned': reassigned, 'engines replaced': replaced}[lose]
+    first = []
+    for parking in (False, True):
+        O.reset()
+        first.append(_first_contact_after_losing_the_callback(O, parking, how))
+    assert first[0] is not None and first[1] == first[0]
+
+
+def test_a_non_unit_orientation_set_from_python_is_not_trusted(O):
+    """The rotation bound holds for unit quaternions; a body given |q| = 1.5 (the same
+    rotation, a stretched shape matrix) wakes its pairs and touches as without parking."""
+    res = []
+    for parking in (False, True):
+        O.reset()
+        O.bodies.append(ellipack.ellipsoid((0, 0, 0), (2 * mm, 0.2 * mm, 0.2 * mm)))
+        O.bodies.append(ellipack.ellipsoid((0, 3.5 * mm, 0), (2 * mm, 1 * mm, 1 * mm), orientation=Quaternion((0, 0, 1), math.pi)))
+        O.engines = ellipack.engines(O, damping=0, gravity=(0, 0, 0), verletDist=2 * mm)
+        O.dt = 1e-5
+        f = _functor(O)
+        f.parking = parking
+        for _ in range(5):
+            O.step()
+        assert f.nParked == (1 if parking else 0)
+        o = O.bodies[1].state.ori
+        O.bodies[1].state.ori = Quaternion(1.5 * o[3], 1.5 * o[0], 1.5 * o[1], 1.5 * o[2])
+        O.step()
+        res.append(O.interactions.countReal())
+    assert res == [1, 1]
+
+
 def test_semi_axes_changed_from_python_wake_parked_pairs(O):
     a, b, f = _two_at_rest(O, 4.2 * mm)
     O.bodies[a].shape.semiAxes = (2.3 * mm, 1 * mm, 1 * mm)  # 0.1 mm overlap
