@@ -33,6 +33,11 @@
 // — after the InteractionLoop was dead or replaced, after O.loadTmp): a full pass sets
 // geomExists = true on every interaction that has a geometry functor (YADE sets it false only
 // for pairs that have none, with functorCache.geom empty, which the pass leaves alone).
+// NOT covered: a loop that loses its EllipsoidParkingCb while pairs are parked (callbacks
+// reassigned, O.engines replaced by a hand-made list) leaves them skipped until the collider
+// erases them (boxes apart): the callback's destructor wakes them, but a callback assigned
+// from Python is kept alive by YADE after its loop drops it. Scripts set parking = False
+// first (which wakes them at once); a new ellipack.engines() list wakes everything.
 // Periodic pairs across the cell (cellDist ≠ 0) are not parked (their shift changes with the
 // cell). A parked pair erased by the collider (its boxes apart) is held by its entry until its
 // wake, which then touches a detached interaction: harmless.
