@@ -44,7 +44,7 @@ __version__ = _buildinfo.VERSION
 
 #: names of ellipack's YADE classes (all present in yade.wrapper once loaded)
 CLASSES = ('Bo1_Ellipsoid_Aabb', 'ContactPointTorque', 'Ellipsoid', 'EllipsoidBoundGuard', 'EllipsoidIGeomFunctor',
-           'Ig2_Box_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom6D', 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
+           'EllipsoidParkingCb', 'Ig2_Box_Ellipsoid_ScGeom', 'Ig2_Box_Ellipsoid_ScGeom6D', 'Ig2_Ellipsoid_Ellipsoid_ScGeom',
            'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Facet_Ellipsoid_ScGeom', 'Ig2_Facet_Ellipsoid_ScGeom6D',
            'Ig2_Sphere_Ellipsoid_ScGeom', 'Ig2_Sphere_Ellipsoid_ScGeom6D', 'Ig2_Wall_Ellipsoid_ScGeom',
            'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D', 'InteractionSorter', 'VibrationEngine')

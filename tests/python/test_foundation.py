@@ -44,7 +44,9 @@ def test_classes_registered_in_yade():
                                      'Ig2_Ellipsoid_Ellipsoid_ScGeom6D', 'Ig2_Sphere_Ellipsoid_ScGeom6D',
                                      'Ig2_Wall_Ellipsoid_ScGeom6D', 'Ig2_Box_Ellipsoid_ScGeom6D',
                                      'Ig2_Facet_Ellipsoid_ScGeom6D', 'Ig2_Wall_Sphere_ScGeom6D',
-                                     'InteractionSorter', 'ContactPointTorque'} | (
+                                     'InteractionSorter', 'ContactPointTorque',
+                                     # the per-step wake of the parked candidates (doc/performance.md)
+                                     'EllipsoidParkingCb'} | (
                                          {'Gl1_Ellipsoid'} if ellipack._buildinfo.HAVE_GL else set())
 
 
