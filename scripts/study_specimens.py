@@ -7,6 +7,8 @@ resumable batch (doc/specimens.md).
   /usr/bin/python3 scripts/study_specimens.py --table                   # tables.md, index.json
   /usr/bin/python3 scripts/study_specimens.py --pictures                # fabric.png, homogeneity.png
   /usr/bin/python3 scripts/study_specimens.py --list                    # the jobs, done or not
+  nice /usr/bin/python3 scripts/study_specimens.py --run target-Dr80-r1.5-s11 --side 72   # a wider box
+
 
 Every job is one deposition (``ellipack.scene.pipeline.specimenRun``) of the
 ``SPECIMEN`` set-up (Toyoura × K: a box SIDE × SIDE, 2 layers of 12 mm), written as
@@ -30,6 +32,12 @@ Jobs (names ``<kind>-r<ratio>-s<seed>``):
 * ``target``: ``deposit(target=RelativeDensity(Dr, e_min, e_max))`` with the index void
   ratios and the mean curve of the finished ``max`` and ``min`` jobs of that ratio
   (names ``target-Dr<percent>-r<ratio>-s<seed>``; seeds distinct from the index runs').
+
+``--side`` / ``--height`` [mm] run the selected jobs in another box (SIDE × SIDE, filled
+to HEIGHT, by default): their names get the suffix ``-box<side>x<height>`` (mm), e.g.
+``target-Dr80-r1.5-s11-box72x24``; a target job of another size uses the index void ratios
+and curve of the default box's index jobs (the same grains). The tables of the default box
+hold its runs only; the runs of other sizes are in the table of homogeneity against size.
 """
 import argparse
 import glob
@@ -65,9 +73,43 @@ CURVE_SEED = 1
 CURVE_FRICTIONS = (0.5, 0.3, 0.2, 0.1, 0.05)
 
 
-def setup(ratio):
+def setup(ratio, side=SIDE, height=HEIGHT):
     from ellipack.specimen import SpecimenSetup
-    return SpecimenSetup('toyoura', K, ratio, SIDE, HEIGHT, LAYER)
+    return SpecimenSetup('toyoura', K, ratio, side, height, LAYER)
+
+
+def sized(job, side=None, height=None):
+    """``job`` in a box ``side`` × ``side`` [m] filled to ``height`` [m] (None: the
+    default's): its name with the suffix ``-box<side>x<height>`` (mm) when the size is not
+    the default (SIDE, HEIGHT)."""
+    side = SIDE if side is None else side
+    height = HEIGHT if height is None else height
+    if not (side > 0 and height > 0):
+        raise ValueError('the box side and height must be > 0, got %r, %r' % (side, height))
+    base = job.split('-box')[0]
+    if (side, height) == (SIDE, HEIGHT):
+        return base
+    return '%s-box%gx%g' % (base, round(side * 1e3, 3), round(height * 1e3, 3))
+
+
+def size_of(job):
+    """(side, height) [m] of a job name (without a ``-box`` suffix: SIDE, HEIGHT)."""
+    if '-box' not in job:
+        return SIDE, HEIGHT
+    tail = job.split('-box', 1)[1]
+    try:
+        a, b = tail.split('x')
+        side, height = round(float(a) * 1e-3, 9), round(float(b) * 1e-3, 9)
+    except ValueError:
+        raise ValueError('unknown job %r: the size suffix is -box<side>x<height> in mm' % job) from None
+    if not (side > 0 and height > 0):
+        raise ValueError('job %r: the box side and height must be > 0' % job)
+    return side, height
+
+
+def default_size(row):
+    """True when a result row is of the default box (SIDE × SIDE, HEIGHT)."""
+    return (row['setup']['side'], row['setup']['height']) == (SIDE, HEIGHT)
 
 
 def all_jobs():
@@ -81,8 +123,9 @@ def all_jobs():
 
 
 def parse(job):
-    """(kind, ratio, seed, Dr or damping or None) of a job name."""
-    parts = job.split('-')
+    """(kind, ratio, seed, Dr or damping or None) of a job name (its size: :func:`size_of`)."""
+    size_of(job)
+    parts = job.split('-box')[0].split('-')
     kind, x = parts[0], None
     try:
         if kind == 'target':
@@ -112,6 +155,7 @@ def index_of(rows, ratio):
     """IndexVoidRatios and the mean calibration curve of the finished index jobs of ``ratio``."""
     import numpy as np
     from ellipack.specimen import IndexVoidRatios
+    rows = [r for r in rows if default_size(r)]
     mx = [r for r in rows if r['kind'] == 'max' and r['ratio'] == ratio]
     mn = [r for r in rows if r['kind'] == 'min' and r['ratio'] == ratio]
     if not mx or not mn:
@@ -138,6 +182,7 @@ def run_job(job, out):
     from ellipack import files, specimen as S
     from ellipack.scene.pipeline import specimenRun
     kind, ratio, seed, Dr = parse(job)      # Dr: the target's, or a pour's damping
+    side, height = size_of(job)
     O = Omega()
     t0, c0 = time.time(), cpu()
     kw = dict(progress=lambda s: print(s, flush=True))
@@ -157,13 +202,13 @@ def run_job(job, out):
             raise SystemExit('%s needs the finished max and min jobs of ratio %g' % (job, ratio))
         target, control = iv.target(Dr), S.DensityControl(curve=curve)
         kw.update(target=target, control=control, index=iv, damping=TARGET_DAMPING)
-    run = specimenRun(setup(ratio), seed, O=O, **kw)
+    run = specimenRun(setup(ratio, side, height), seed, O=O, **kw)
     res, rep = run['result'], run['report']
     os.makedirs(WORK, exist_ok=True)
     run['snapshot'].to_npz(os.path.join(WORK, job + '.npz'))
     row = {'job': job, 'kind': kind, 'ratio': ratio, 'seed': seed, 'Dr_target': Dr if kind == 'target' else None,
            'damping': Dr if kind == 'pour' else None,
-           'setup': setup(ratio).info(), 'report': rep, 'curve': run['curve'],
+           'setup': setup(ratio, side, height).info(), 'report': rep, 'curve': run['curve'],
            'deposit': {k: v for k, v in res.info().items() if k not in ('layers', 'mixture')},
            'layers': res.layers, 'steps': int(O.iter), 'cpu_s': cpu() - c0, 'wall_s': time.time() - t0,
            'commit': _commit(), 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
@@ -218,7 +263,8 @@ def tables(out):
     from ellipack import files
     from ellipack.specimen import format_se
     from ellipack.validation import difference, mean_se
-    rows = load(out)
+    every = load(out)
+    rows = [x for x in every if default_size(x)]
     sand = None
     try:
         from ellipack.gradation import sand as _sand
@@ -389,6 +435,10 @@ def main(argv=None):
     ap.add_argument('-j', '--jobs', type=int, default=1, help='at most this many jobs at once (<= 2 on this machine)')
     ap.add_argument('--job', help=argparse.SUPPRESS)
     ap.add_argument('--out', default=OUT)
+    ap.add_argument('--side', type=float, help='box side [mm] of the jobs run or listed (default %g: the index '
+                    'runs\' box); another size adds -box<side>x<height> to the job names' % (SIDE * 1e3))
+    ap.add_argument('--height', type=float, help='targetHeight [mm] of the jobs run or listed (default %g)'
+                    % (HEIGHT * 1e3))
     ap.add_argument('--table', action='store_true')
     ap.add_argument('--list', action='store_true')
     ap.add_argument('--pictures', action='store_true', help='fabric.png, homogeneity.png from the target runs')
@@ -397,7 +447,13 @@ def main(argv=None):
     if a.job:
         run_job(a.job, a.out)
         return 0
-    jobs = all_jobs()
+    for name in ('side', 'height'):
+        v = getattr(a, name)
+        if v is not None and not v > 0:
+            ap.error('--%s must be > 0 [mm], got %g' % (name, v))
+    side = SIDE if a.side is None else round(a.side * 1e-3, 9)
+    height = HEIGHT if a.height is None else round(a.height * 1e-3, 9)
+    jobs = [sized(j, side, height) for j in all_jobs()]
     if a.list:
         for j in jobs:
             print('%-24s %s' % (j, 'done' if os.path.exists(os.path.join(a.out, j + '.json')) else '-'))
@@ -410,7 +466,7 @@ def main(argv=None):
         elif a.run == 'target':
             sel = [j for j in jobs if j.startswith('target')]
         else:
-            sel = a.run.split(',')
+            sel = [j if '-box' in j else sized(j, side, height) for j in a.run.split(',')]
             for j in sel:
                 parse(j)
         if not 1 <= a.jobs <= 2:
