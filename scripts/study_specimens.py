@@ -42,6 +42,7 @@ hold its runs only; the runs of other sizes are in the table of homogeneity agai
 import argparse
 import glob
 import json
+import math
 import os
 import platform
 import resource
@@ -390,12 +391,62 @@ def tables(out):
                      % (r, name, len(xs), ms([f['vertical'] for f in fl], 3)[0] if fl else '–',
                         ms([f['inclination_deg'] for f in fl], 1)[0] if fl else '–',
                         ms([f['vertical'] for f in fc], 3)[0], ms([f['magnitude'] for f in fc], 3)[0]))
+    L += size_table(every)
     text = '\n'.join(L) + '\n'
     with open(os.path.join(out, 'tables.md'), 'w') as fh:
         fh.write(text)
     files.write_json({'setup': {'sand': 'toyoura', 'k': K, 'side': SIDE, 'height': HEIGHT, 'layer': LAYER},
                       'ratios': index}, os.path.join(out, 'index.json'))
     print(text)
+
+
+def size_table(rows):
+    """The section 'homogeneity against the specimen size' (lines of tables.md): the target
+    runs of every box, grouped by box and Dr, when any is not of the default box (none:
+    no lines, so the other tables alone are as before)."""
+    import numpy as np
+    from ellipack.specimen import format_se
+    from ellipack.validation import mean_se
+    tg = [x for x in rows if x['kind'] == 'target']
+    if all(default_size(x) for x in tg):
+        return []
+
+    def ms(vals, d=4):
+        m, se, n = mean_se(vals)
+        return format_se(m, se, d)
+
+    def per_slice(x):
+        h = x['report']['homogeneity']
+        return x['report']['window']['quality']['grains'] / h['slices']
+
+    L = ['', '## Homogeneity against the specimen size (aspect ratio %g)' % TARGET_RATIO, '',
+         'Target runs of every box (side × side, filled to targetHeight; the same grading, control and index void '
+         'ratios: those of the %g × %g mm box). Grains per slice: the grain volume in a slice of the window over '
+         'the mean grain volume. Expected SD: the %g mm box\'s mean 10-slice SD at that Dr × √(its grains per slice '
+         '/ these): what sampling alone predicts if SD falls like 1/√(grains per slice). Issue 25\'s bound: SD ≤ 0.01.'
+         % (SIDE * 1e3, SIDE * 1e3, SIDE * 1e3), '',
+         '| box [mm] | Dr target | seeds | grains | grains per slice | slice thickness [mean d] | e − target | '
+         '10-slice SD of e | sampling SD | expected SD | SD ≤ 0.01 | CPU-s per run |',
+         '|---|---|---|---|---|---|---|---|---|---|---|---|']
+    sizes = sorted({(x['setup']['side'], x['setup']['height']) for x in tg})
+    for Dr in TARGETS:
+        ref = [x for x in tg if x['Dr_target'] == Dr and default_size(x)]
+        sd0 = np.mean([x['report']['homogeneity']['sd'] for x in ref]) if ref else float('nan')
+        n0 = np.mean([per_slice(x) for x in ref]) if ref else float('nan')
+        for side, height in sizes:
+            xs = [x for x in tg if x['Dr_target'] == Dr and (x['setup']['side'], x['setup']['height']) == (side, height)]
+            if not xs:
+                continue
+            n = np.mean([per_slice(x) for x in xs])
+            sds = [x['report']['homogeneity']['sd'] for x in xs]
+            L.append('| %g × %g × %g | %.2f | %d | %.0f | %.0f | %.2f | %s | %s | %s | %.4f | %d of %d | %.0f |'
+                     % (side * 1e3, side * 1e3, height * 1e3, Dr, len(xs),
+                        np.mean([x['report']['n_grains'] for x in xs]), n,
+                        np.mean([x['report']['homogeneity']['slice_thickness_d'] for x in xs]),
+                        ms([x['deposit']['density']['e'] - x['deposit']['density']['target']['e'] for x in xs]),
+                        ms(sds), ms([x['report']['homogeneity']['noise_sd'] for x in xs]), sd0 * math.sqrt(n0 / n),
+                        sum(v <= 0.01 for v in sds), len(sds), np.mean([x['cpu_s'] for x in xs])))
+    return L
 
 
 def pictures(out):
@@ -405,7 +456,7 @@ def pictures(out):
     from ellipack import plots
     from ellipack.snapshot import Snapshot
     from ellipack.specimen import long_axes
-    rows = {r['job']: r for r in load(out)}
+    rows = {r['job']: r for r in load(out) if default_size(r)}
     series, profiles, targets = [], [], []
     picks = [('max-r%g-s1' % TARGET_RATIO, 'loosest (e_max)'), ('min-r%g-s1' % TARGET_RATIO, 'densest (e_min)')]
     picks += [('target-Dr%d-r%g-s%d' % (round(100 * d), TARGET_RATIO, TARGET_SEEDS[0]), 'Dr %d %%' % round(100 * d))
