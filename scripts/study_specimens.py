@@ -7,6 +7,7 @@ resumable batch (doc/specimens.md).
   /usr/bin/python3 scripts/study_specimens.py --table                   # tables.md, index.json
   /usr/bin/python3 scripts/study_specimens.py --pictures                # fabric.png, homogeneity.png
   /usr/bin/python3 scripts/study_specimens.py --list                    # the jobs, done or not
+  /usr/bin/python3 scripts/study_specimens.py --columns                 # columns.md: SD against grains per slice
   nice /usr/bin/python3 scripts/study_specimens.py --run target-Dr80-r1.5-s11 --side 72   # a wider box
 
 
@@ -449,6 +450,54 @@ def size_table(rows):
     return L
 
 
+def columns(out, work=WORK, divisions=(1, 2, 3, 4)):
+    """The 10-slice SD of e against grains per slice within each target run: its window
+    cut laterally into c × c columns (c in ``divisions``), each column's own 10-slice
+    profile (``specimen.homogeneity`` of the column, full height); per run and c the
+    RMS of the columns' SDs and their mean grains per slice, with SD × √(grains per
+    slice) (constant when the slices differ by sampling alone). Reads the snapshots
+    ``<work>/<job>.npz``; writes ``columns.md`` beside the JSON files."""
+    import numpy as np
+    from ellipack.snapshot import Snapshot
+    from ellipack.specimen import homogeneity
+    from ellipack.validation import window_quality
+    rows = sorted((r for r in load(out) if r['kind'] == 'target'),
+                  key=lambda x: (x['Dr_target'], x['setup']['side'], x['setup']['height'], x['seed']))
+    L = ['# The 10-slice SD of e against grains per slice, within each target run (issue 25)', '',
+         'Written by `scripts/study_specimens.py --columns` from the snapshots of the target runs (%s/<job>.npz) and the '
+         'JSON files of this folder. The default window of each run cut laterally into c × c columns, each column\'s '
+         'own 10 slices (full window height); SD: the RMS over the columns of their 10-slice SD of e; grains per '
+         'slice: the grain volume in a slice of a column over the mean grain volume. If the slices differ by sampling '
+         'alone, SD × √(grains per slice) is the same for every c and box at one Dr.' % work, '',
+         '| job | box [mm] | Dr target | c × c columns | column width [mm] | grains per slice | SD of e | '
+         'SD × √(grains per slice) |', '|---|---|---|---|---|---|---|---|']
+    for x in rows:
+        p = os.path.join(work, x['job'] + '.npz')
+        if not os.path.exists(p):
+            print('%s: no snapshot %s, skipped' % (x['job'], p))
+            continue
+        snap = Snapshot.from_npz(p)
+        lo, hi = np.asarray(x['report']['window']['lo'], float), np.asarray(x['report']['window']['hi'], float)
+        for c in divisions:
+            e = [np.linspace(lo[k], hi[k], c + 1) for k in (0, 1)]
+            sds, per = [], []
+            for i in range(c):
+                for j in range(c):
+                    l, h = lo.copy(), hi.copy()
+                    l[0], h[0], l[1], h[1] = e[0][i], e[0][i + 1], e[1][j], e[1][j + 1]
+                    hm = homogeneity(snap, (l, h), cells=1)
+                    sds.append(hm['sd'])
+                    per.append(window_quality(snap, (l, h))['grains'] / hm['slices'])
+            sd, n = math.sqrt(float(np.mean(np.square(sds)))), float(np.mean(per))
+            L.append('| %s | %g × %g × %g | %.2f | %d × %d | %.1f | %.0f | %.4f | %.3f |'
+                     % (x['job'], x['setup']['side'] * 1e3, x['setup']['side'] * 1e3, x['setup']['height'] * 1e3,
+                        x['Dr_target'], c, c, (hi[0] - lo[0]) / c * 1e3, n, sd, sd * math.sqrt(n)))
+    text = '\n'.join(L) + '\n'
+    with open(os.path.join(out, 'columns.md'), 'w') as fh:
+        fh.write(text)
+    print(text)
+
+
 def pictures(out):
     """doc pictures from the target runs (snapshots in out/specimens): fabric.png (|u_z| of
     long axes and contact normals at Dr 30 % and 80 %, and of the index states) and
@@ -493,6 +542,9 @@ def main(argv=None):
     ap.add_argument('--table', action='store_true')
     ap.add_argument('--list', action='store_true')
     ap.add_argument('--pictures', action='store_true', help='fabric.png, homogeneity.png from the target runs')
+    ap.add_argument('--columns', action='store_true', help='columns.md: the 10-slice SD against grains per slice '
+                    'within each target run (its window cut into columns; needs the snapshots in --work)')
+    ap.add_argument('--work', default=WORK, help='the folder of the snapshots --columns reads (default %(default)s)')
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     if a.job:
@@ -530,6 +582,8 @@ def main(argv=None):
         tables(a.out)
     if a.pictures:
         pictures(a.out)
+    if a.columns:
+        columns(a.out, a.work)
     return 0
 
 
