@@ -7,6 +7,9 @@ resumable batch (doc/specimens.md).
   /usr/bin/python3 scripts/study_specimens.py --table                   # tables.md, index.json
   /usr/bin/python3 scripts/study_specimens.py --pictures                # fabric.png, homogeneity.png
   /usr/bin/python3 scripts/study_specimens.py --list                    # the jobs, done or not
+  /usr/bin/python3 scripts/study_specimens.py --columns                 # columns.md: SD against grains per slice
+  nice /usr/bin/python3 scripts/study_specimens.py --run target-Dr80-r1.5-s11 --side 72   # a wider box
+
 
 Every job is one deposition (``ellipack.scene.pipeline.specimenRun``) of the
 ``SPECIMEN`` set-up (Toyoura × K: a box SIDE × SIDE, 2 layers of 12 mm), written as
@@ -30,10 +33,17 @@ Jobs (names ``<kind>-r<ratio>-s<seed>``):
 * ``target``: ``deposit(target=RelativeDensity(Dr, e_min, e_max))`` with the index void
   ratios and the mean curve of the finished ``max`` and ``min`` jobs of that ratio
   (names ``target-Dr<percent>-r<ratio>-s<seed>``; seeds distinct from the index runs').
+
+``--side`` / ``--height`` [mm] run the selected jobs in another box (SIDE × SIDE, filled
+to HEIGHT, by default): their names get the suffix ``-box<side>x<height>`` (mm), e.g.
+``target-Dr80-r1.5-s11-box72x24``; a target job of another size uses the index void ratios
+and curve of the default box's index jobs (the same grains). The tables of the default box
+hold its runs only; the runs of other sizes are in the table of homogeneity against size.
 """
 import argparse
 import glob
 import json
+import math
 import os
 import platform
 import resource
@@ -65,9 +75,43 @@ CURVE_SEED = 1
 CURVE_FRICTIONS = (0.5, 0.3, 0.2, 0.1, 0.05)
 
 
-def setup(ratio):
+def setup(ratio, side=SIDE, height=HEIGHT):
     from ellipack.specimen import SpecimenSetup
-    return SpecimenSetup('toyoura', K, ratio, SIDE, HEIGHT, LAYER)
+    return SpecimenSetup('toyoura', K, ratio, side, height, LAYER)
+
+
+def sized(job, side=None, height=None):
+    """``job`` in a box ``side`` × ``side`` [m] filled to ``height`` [m] (None: the
+    default's): its name with the suffix ``-box<side>x<height>`` (mm) when the size is not
+    the default (SIDE, HEIGHT)."""
+    side = SIDE if side is None else side
+    height = HEIGHT if height is None else height
+    if not (side > 0 and height > 0):
+        raise ValueError('the box side and height must be > 0, got %r, %r' % (side, height))
+    base = job.split('-box')[0]
+    if (side, height) == (SIDE, HEIGHT):
+        return base
+    return '%s-box%gx%g' % (base, round(side * 1e3, 3), round(height * 1e3, 3))
+
+
+def size_of(job):
+    """(side, height) [m] of a job name (without a ``-box`` suffix: SIDE, HEIGHT)."""
+    if '-box' not in job:
+        return SIDE, HEIGHT
+    tail = job.split('-box', 1)[1]
+    try:
+        a, b = tail.split('x')
+        side, height = round(float(a) * 1e-3, 9), round(float(b) * 1e-3, 9)
+    except ValueError:
+        raise ValueError('unknown job %r: the size suffix is -box<side>x<height> in mm' % job) from None
+    if not (side > 0 and height > 0):
+        raise ValueError('job %r: the box side and height must be > 0' % job)
+    return side, height
+
+
+def default_size(row):
+    """True when a result row is of the default box (SIDE × SIDE, HEIGHT)."""
+    return (row['setup']['side'], row['setup']['height']) == (SIDE, HEIGHT)
 
 
 def all_jobs():
@@ -81,8 +125,9 @@ def all_jobs():
 
 
 def parse(job):
-    """(kind, ratio, seed, Dr or damping or None) of a job name."""
-    parts = job.split('-')
+    """(kind, ratio, seed, Dr or damping or None) of a job name (its size: :func:`size_of`)."""
+    size_of(job)
+    parts = job.split('-box')[0].split('-')
     kind, x = parts[0], None
     try:
         if kind == 'target':
@@ -112,6 +157,7 @@ def index_of(rows, ratio):
     """IndexVoidRatios and the mean calibration curve of the finished index jobs of ``ratio``."""
     import numpy as np
     from ellipack.specimen import IndexVoidRatios
+    rows = [r for r in rows if default_size(r)]
     mx = [r for r in rows if r['kind'] == 'max' and r['ratio'] == ratio]
     mn = [r for r in rows if r['kind'] == 'min' and r['ratio'] == ratio]
     if not mx or not mn:
@@ -138,6 +184,7 @@ def run_job(job, out):
     from ellipack import files, specimen as S
     from ellipack.scene.pipeline import specimenRun
     kind, ratio, seed, Dr = parse(job)      # Dr: the target's, or a pour's damping
+    side, height = size_of(job)
     O = Omega()
     t0, c0 = time.time(), cpu()
     kw = dict(progress=lambda s: print(s, flush=True))
@@ -157,13 +204,13 @@ def run_job(job, out):
             raise SystemExit('%s needs the finished max and min jobs of ratio %g' % (job, ratio))
         target, control = iv.target(Dr), S.DensityControl(curve=curve)
         kw.update(target=target, control=control, index=iv, damping=TARGET_DAMPING)
-    run = specimenRun(setup(ratio), seed, O=O, **kw)
+    run = specimenRun(setup(ratio, side, height), seed, O=O, **kw)
     res, rep = run['result'], run['report']
     os.makedirs(WORK, exist_ok=True)
     run['snapshot'].to_npz(os.path.join(WORK, job + '.npz'))
     row = {'job': job, 'kind': kind, 'ratio': ratio, 'seed': seed, 'Dr_target': Dr if kind == 'target' else None,
            'damping': Dr if kind == 'pour' else None,
-           'setup': setup(ratio).info(), 'report': rep, 'curve': run['curve'],
+           'setup': setup(ratio, side, height).info(), 'report': rep, 'curve': run['curve'],
            'deposit': {k: v for k, v in res.info().items() if k not in ('layers', 'mixture')},
            'layers': res.layers, 'steps': int(O.iter), 'cpu_s': cpu() - c0, 'wall_s': time.time() - t0,
            'commit': _commit(), 'date': time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime()),
@@ -218,7 +265,8 @@ def tables(out):
     from ellipack import files
     from ellipack.specimen import format_se
     from ellipack.validation import difference, mean_se
-    rows = load(out)
+    every = load(out)
+    rows = [x for x in every if default_size(x)]
     sand = None
     try:
         from ellipack.gradation import sand as _sand
@@ -344,11 +392,109 @@ def tables(out):
                      % (r, name, len(xs), ms([f['vertical'] for f in fl], 3)[0] if fl else '–',
                         ms([f['inclination_deg'] for f in fl], 1)[0] if fl else '–',
                         ms([f['vertical'] for f in fc], 3)[0], ms([f['magnitude'] for f in fc], 3)[0]))
+    L += size_table(every)
     text = '\n'.join(L) + '\n'
     with open(os.path.join(out, 'tables.md'), 'w') as fh:
         fh.write(text)
     files.write_json({'setup': {'sand': 'toyoura', 'k': K, 'side': SIDE, 'height': HEIGHT, 'layer': LAYER},
                       'ratios': index}, os.path.join(out, 'index.json'))
+    print(text)
+
+
+def size_table(rows):
+    """The section 'homogeneity against the specimen size' (lines of tables.md): the target
+    runs of every box, grouped by box and Dr, when any is not of the default box (none:
+    no lines, so the other tables alone are as before)."""
+    import numpy as np
+    from ellipack.specimen import format_se
+    from ellipack.validation import mean_se
+    tg = [x for x in rows if x['kind'] == 'target']
+    if all(default_size(x) for x in tg):
+        return []
+
+    def ms(vals, d=4):
+        m, se, n = mean_se(vals)
+        return format_se(m, se, d)
+
+    def per_slice(x):
+        h = x['report']['homogeneity']
+        return x['report']['window']['quality']['grains'] / h['slices']
+
+    L = ['', '## Homogeneity against the specimen size (aspect ratio %g)' % TARGET_RATIO, '',
+         'Target runs of every box (side × side, filled to targetHeight; the same grading, control and index void '
+         'ratios: those of the %g × %g mm box). Grains per slice: the grain volume in a slice of the window over '
+         'the mean grain volume. Expected SD: the %g mm box\'s mean 10-slice SD at that Dr × √(its grains per slice '
+         '/ these): what sampling alone predicts if SD falls like 1/√(grains per slice). Issue 25\'s bound: SD ≤ 0.01.'
+         % (SIDE * 1e3, SIDE * 1e3, SIDE * 1e3), '',
+         '| box [mm] | Dr target | seeds | grains | grains per slice | slice thickness [mean d] | e − target | '
+         '10-slice SD of e | sampling SD | expected SD | SD ≤ 0.01 | CPU-s per run |',
+         '|---|---|---|---|---|---|---|---|---|---|---|---|']
+    sizes = sorted({(x['setup']['side'], x['setup']['height']) for x in tg})
+    for Dr in TARGETS:
+        ref = [x for x in tg if x['Dr_target'] == Dr and default_size(x)]
+        sd0 = np.mean([x['report']['homogeneity']['sd'] for x in ref]) if ref else float('nan')
+        n0 = np.mean([per_slice(x) for x in ref]) if ref else float('nan')
+        for side, height in sizes:
+            xs = [x for x in tg if x['Dr_target'] == Dr and (x['setup']['side'], x['setup']['height']) == (side, height)]
+            if not xs:
+                continue
+            n = np.mean([per_slice(x) for x in xs])
+            sds = [x['report']['homogeneity']['sd'] for x in xs]
+            L.append('| %g × %g × %g | %.2f | %d | %.0f | %.0f | %.2f | %s | %s | %s | %.4f | %d of %d | %.0f |'
+                     % (side * 1e3, side * 1e3, height * 1e3, Dr, len(xs),
+                        np.mean([x['report']['n_grains'] for x in xs]), n,
+                        np.mean([x['report']['homogeneity']['slice_thickness_d'] for x in xs]),
+                        ms([x['deposit']['density']['e'] - x['deposit']['density']['target']['e'] for x in xs]),
+                        ms(sds), ms([x['report']['homogeneity']['noise_sd'] for x in xs]), sd0 * math.sqrt(n0 / n),
+                        sum(v <= 0.01 for v in sds), len(sds), np.mean([x['cpu_s'] for x in xs])))
+    return L
+
+
+def columns(out, work=WORK, divisions=(1, 2, 3, 4)):
+    """The 10-slice SD of e against grains per slice within each target run: its window
+    cut laterally into c × c columns (c in ``divisions``), each column's own 10-slice
+    profile (``specimen.homogeneity`` of the column, full height); per run and c the
+    RMS of the columns' SDs and their mean grains per slice, with SD × √(grains per
+    slice) (constant when the slices differ by sampling alone). Reads the snapshots
+    ``<work>/<job>.npz``; writes ``columns.md`` beside the JSON files."""
+    import numpy as np
+    from ellipack.snapshot import Snapshot
+    from ellipack.specimen import homogeneity
+    from ellipack.validation import window_quality
+    rows = sorted((r for r in load(out) if r['kind'] == 'target'),
+                  key=lambda x: (x['Dr_target'], x['setup']['side'], x['setup']['height'], x['seed']))
+    L = ['# The 10-slice SD of e against grains per slice, within each target run (issue 25)', '',
+         'Written by `scripts/study_specimens.py --columns` from the snapshots of the target runs (%s/<job>.npz) and the '
+         'JSON files of this folder. The default window of each run cut laterally into c × c columns, each column\'s '
+         'own 10 slices (full window height); SD: the RMS over the columns of their 10-slice SD of e; grains per '
+         'slice: the grain volume in a slice of a column over the mean grain volume. If the slices differ by sampling '
+         'alone, SD × √(grains per slice) is the same for every c and box at one Dr.' % work, '',
+         '| job | box [mm] | Dr target | c × c columns | column width [mm] | grains per slice | SD of e | '
+         'SD × √(grains per slice) |', '|---|---|---|---|---|---|---|---|']
+    for x in rows:
+        p = os.path.join(work, x['job'] + '.npz')
+        if not os.path.exists(p):
+            print('%s: no snapshot %s, skipped' % (x['job'], p))
+            continue
+        snap = Snapshot.from_npz(p)
+        lo, hi = np.asarray(x['report']['window']['lo'], float), np.asarray(x['report']['window']['hi'], float)
+        for c in divisions:
+            e = [np.linspace(lo[k], hi[k], c + 1) for k in (0, 1)]
+            sds, per = [], []
+            for i in range(c):
+                for j in range(c):
+                    l, h = lo.copy(), hi.copy()
+                    l[0], h[0], l[1], h[1] = e[0][i], e[0][i + 1], e[1][j], e[1][j + 1]
+                    hm = homogeneity(snap, (l, h), cells=1)
+                    sds.append(hm['sd'])
+                    per.append(window_quality(snap, (l, h))['grains'] / hm['slices'])
+            sd, n = math.sqrt(float(np.mean(np.square(sds)))), float(np.mean(per))
+            L.append('| %s | %g × %g × %g | %.2f | %d × %d | %.1f | %.0f | %.4f | %.3f |'
+                     % (x['job'], x['setup']['side'] * 1e3, x['setup']['side'] * 1e3, x['setup']['height'] * 1e3,
+                        x['Dr_target'], c, c, (hi[0] - lo[0]) / c * 1e3, n, sd, sd * math.sqrt(n)))
+    text = '\n'.join(L) + '\n'
+    with open(os.path.join(out, 'columns.md'), 'w') as fh:
+        fh.write(text)
     print(text)
 
 
@@ -359,7 +505,7 @@ def pictures(out):
     from ellipack import plots
     from ellipack.snapshot import Snapshot
     from ellipack.specimen import long_axes
-    rows = {r['job']: r for r in load(out)}
+    rows = {r['job']: r for r in load(out) if default_size(r)}
     series, profiles, targets = [], [], []
     picks = [('max-r%g-s1' % TARGET_RATIO, 'loosest (e_max)'), ('min-r%g-s1' % TARGET_RATIO, 'densest (e_min)')]
     picks += [('target-Dr%d-r%g-s%d' % (round(100 * d), TARGET_RATIO, TARGET_SEEDS[0]), 'Dr %d %%' % round(100 * d))
@@ -389,15 +535,28 @@ def main(argv=None):
     ap.add_argument('-j', '--jobs', type=int, default=1, help='at most this many jobs at once (<= 2 on this machine)')
     ap.add_argument('--job', help=argparse.SUPPRESS)
     ap.add_argument('--out', default=OUT)
+    ap.add_argument('--side', type=float, help='box side [mm] of the jobs run or listed (default %g: the index '
+                    'runs\' box); another size adds -box<side>x<height> to the job names' % (SIDE * 1e3))
+    ap.add_argument('--height', type=float, help='targetHeight [mm] of the jobs run or listed (default %g)'
+                    % (HEIGHT * 1e3))
     ap.add_argument('--table', action='store_true')
     ap.add_argument('--list', action='store_true')
     ap.add_argument('--pictures', action='store_true', help='fabric.png, homogeneity.png from the target runs')
+    ap.add_argument('--columns', action='store_true', help='columns.md: the 10-slice SD against grains per slice '
+                    'within each target run (its window cut into columns; needs the snapshots in --work)')
+    ap.add_argument('--work', default=WORK, help='the folder of the snapshots --columns reads (default %(default)s)')
     a = ap.parse_args(argv)
     os.makedirs(a.out, exist_ok=True)
     if a.job:
         run_job(a.job, a.out)
         return 0
-    jobs = all_jobs()
+    for name in ('side', 'height'):
+        v = getattr(a, name)
+        if v is not None and not v > 0:
+            ap.error('--%s must be > 0 [mm], got %g' % (name, v))
+    side = SIDE if a.side is None else round(a.side * 1e-3, 9)
+    height = HEIGHT if a.height is None else round(a.height * 1e-3, 9)
+    jobs = [sized(j, side, height) for j in all_jobs()]
     if a.list:
         for j in jobs:
             print('%-24s %s' % (j, 'done' if os.path.exists(os.path.join(a.out, j + '.json')) else '-'))
@@ -410,7 +569,7 @@ def main(argv=None):
         elif a.run == 'target':
             sel = [j for j in jobs if j.startswith('target')]
         else:
-            sel = a.run.split(',')
+            sel = [j if '-box' in j else sized(j, side, height) for j in a.run.split(',')]
             for j in sel:
                 parse(j)
         if not 1 <= a.jobs <= 2:
@@ -423,6 +582,8 @@ def main(argv=None):
         tables(a.out)
     if a.pictures:
         pictures(a.out)
+    if a.columns:
+        columns(a.out, a.work)
     return 0
 
 
