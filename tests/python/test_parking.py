@@ -115,6 +115,19 @@ def test_a_body_turned_in_place_wakes_its_parked_pairs(O):
     assert i.isReal and i.geom.penetrationDepth == pytest.approx(0.8 * mm, rel=1e-6)
 
 
+def _run_pair(O, parking, steps, **engines):
+    """The two bodies of the scene at rest but for their velocities, no gravity, dt 1e-5 s:
+    `steps` steps with parking on or off; the pair is parked (on) or not (off) after them."""
+    O.engines = ellipack.engines(O, damping=0, gravity=(0, 0, 0), **engines)
+    O.dt = 1e-5
+    f = _functor(O)
+    f.parking = parking
+    for _ in range(steps):
+        O.step()
+    assert f.nParked == (1 if parking else 0)
+    return f
+
+
 def _first_contact_after_losing_the_callback(O, parking, lose):
     """Two prolates side by side, 0.12 mm apart (their boxes overlap), closing at 0.028 m/s:
     parked after 20 steps; then parking is switched off and the loop loses its parking
@@ -124,13 +137,7 @@ def _first_contact_after_losing_the_callback(O, parking, lose):
     b = ellipack.ellipsoid((1.5 * mm, -1.5 * mm, 0), (2 * mm, 1 * mm, 1 * mm), orientation=q)
     b.state.vel = (-0.02, 0.02, 0)
     O.bodies.append(b)
-    O.engines = ellipack.engines(O, damping=0, gravity=(0, 0, 0))
-    O.dt = 1e-5
-    f = _functor(O)
-    f.parking = parking
-    for _ in range(20):
-        O.step()
-    assert f.nParked == (1 if parking else 0)
+    f = _run_pair(O, parking, 20)
     # the documented way: parking off first, which wakes every parked pair at once (a loop
     # that loses its callback with pairs parked leaves them skipped: doc/performance.md)
     f.parking = False
@@ -177,13 +184,7 @@ def test_a_non_unit_orientation_set_from_python_is_not_trusted(O):
         O.reset()
         O.bodies.append(ellipack.ellipsoid((0, 0, 0), (2 * mm, 0.2 * mm, 0.2 * mm)))
         O.bodies.append(ellipack.ellipsoid((0, 3.5 * mm, 0), (2 * mm, 1 * mm, 1 * mm), orientation=Quaternion((0, 0, 1), math.pi)))
-        O.engines = ellipack.engines(O, damping=0, gravity=(0, 0, 0), verletDist=2 * mm)
-        O.dt = 1e-5
-        f = _functor(O)
-        f.parking = parking
-        for _ in range(5):
-            O.step()
-        assert f.nParked == (1 if parking else 0)
+        _run_pair(O, parking, 5, verletDist=2 * mm)
         o = O.bodies[1].state.ori
         O.bodies[1].state.ori = Quaternion(1.5 * o[3], 1.5 * o[0], 1.5 * o[1], 1.5 * o[2])
         O.step()
