@@ -112,6 +112,9 @@ __attribute__((noinline)) bool Ig2_Ellipsoid_Ellipsoid_ScGeom::solve(const share
 namespace {
 	// upward-biased sum s + delta: never below the exact sum despite rounding (see the header)
 	inline Real addMotion(Real s, Real delta) { return s + delta * (1 + 1e-9) + 4 * std::numeric_limits<Real>::epsilon() * s; }
+	// the rotation bound 2 R |dq| holds for unit quaternions (YADE normalises them every step;
+	// one set from Python may not be)
+	inline bool unitOrientation(const State& st) { return std::abs(st.ori.squaredNorm() - 1) <= 1e-10; }
 	inline int  threadIndex()
 	{
 #ifdef YADE_OPENMP
@@ -169,23 +172,15 @@ __attribute__((noinline, cold)) void ParkedCandidates::wakeAll(Scene* s)
 {
 	for (const auto& I : *s->interactions)
 		if (!I->functorCache.geomExists && I->functorCache.geom) I->functorCache.geomExists = true;
-	for (const Entry& e : parked)
-		e.I->functorCache.geomExists = true; // detached ones too (harmless)
-	nWoken += (long)parked.size();
-	parked.clear();
-	for (auto& v : fresh)
-		v.clear();
+	wakeParked(); // and the entries, detached ones too (harmless)
 }
 
 void ParkedCandidates::preStep(Scene* s, bool enabled)
 {
-	if (!enabled) { // parking off: wake what is parked, once, and park nothing
-		if (!stopped) wakeAll(s);
-		stopped = true;
-		iter    = -1;
+	if (!enabled) { // parking off (setParking woke what was parked): park nothing
+		iter = -1;
 		return;
 	}
-	stopped = false;
 	const bool continuous = (s == scene && iter >= 0 && s->iter == iter + 1);
 	if (!continuous) wakeAll(s);
 	scene = s;
@@ -207,8 +202,7 @@ void ParkedCandidates::preStep(Scene* s, bool enabled)
 		// address cannot be reused) and the same semi-axes
 		// (and a unit orientation: the rotation bound 2 R |dq| holds for unit quaternions; YADE
 		// normalises them every step, a non-unit one set from Python is not tracked)
-		if (continuous && sh && sh == p.shape.get() && lastStep[k] >= 0 && static_cast<const Ellipsoid*>(sh)->semiAxes == p.semiAxes
-		    && std::abs(b->state->ori.squaredNorm() - 1) <= 1e-10) {
+		if (continuous && sh && sh == p.shape.get() && lastStep[k] >= 0 && static_cast<const Ellipsoid*>(sh)->semiAxes == p.semiAxes && unitOrientation(*b->state)) {
 			const State& st    = *b->state;
 			const Real   delta = (st.pos - p.pos).norm() + (p.twoR > 0 ? p.twoR * (st.ori.coeffs() - p.ori.coeffs()).norm() : Real(0));
 			path[k]            = addMotion(path[k], delta);
@@ -220,7 +214,7 @@ void ParkedCandidates::preStep(Scene* s, bool enabled)
 		// (re)start, or not an ellipsoid: no entry of this body may survive
 		structural     = structural || (continuous && lastStep[k] >= 0);
 		const Ellipsoid* e = (sh && sh->getClassIndex() == ellipsoidIndex) ? static_cast<const Ellipsoid*>(sh) : nullptr;
-		if (!e || !(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite()) || !(std::abs(b->state->ori.squaredNorm() - 1) <= 1e-10)) {
+		if (!e || !(e->semiAxes.minCoeff() > 0 && e->semiAxes.allFinite()) || !unitOrientation(*b->state)) {
 			p.shape.reset();
 			lastStep[k] = -1;
 			continue;

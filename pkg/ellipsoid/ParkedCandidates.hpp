@@ -104,7 +104,6 @@ private:
 	const Scene*       scene  = nullptr;
 	long               iter   = -1; // scene->iter of the last preStep(); parking only in that step
 	long               nWoken = 0;
-	bool               stopped = true; // nothing parked since the last wakeAll (parking off)
 };
 
 } // namespace yade
